@@ -1,0 +1,1 @@
+"""The episode file: protobuf messages, topic names, the MCAP writer and the recovering reader."""
