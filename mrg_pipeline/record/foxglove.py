@@ -84,11 +84,12 @@ def compressed_image(
 
 
 def depth_to_mm(depth_m: np.ndarray) -> np.ndarray:
-    """Metres → ``uint16`` millimetres (rounded); 0 for no reading (≤ 0, NaN, inf, > 65.535 m)."""
-    depth = np.asarray(depth_m, dtype=np.float64)
-    valid = np.isfinite(depth) & (depth > 0.0) & (depth <= MAX_DEPTH_M)
-    mm = np.zeros(depth.shape, dtype=np.uint16)
-    mm[valid] = np.rint(depth[valid] * 1000.0).astype(np.uint16)
+    """Metres → ``uint16`` millimetres (rounded); 0 for no reading (< 0.5 mm, NaN, inf, > 65.535 m)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        mm_float = np.rint(np.asarray(depth_m, dtype=np.float64) * 1000.0)
+        valid = np.isfinite(mm_float) & (mm_float >= 1.0) & (mm_float <= 65535.0)
+    mm = np.zeros(mm_float.shape, dtype=np.uint16)
+    mm[valid] = mm_float[valid].astype(np.uint16)
     return mm
 
 
