@@ -30,13 +30,16 @@ def _interior_msg(model) -> mrg_pb2.Interior:
     it = model.interior
     if it is None:
         return mrg_pb2.Interior(shape="")
+    bottom = pose_msg(Pose((float(it.center[0]), float(it.center[1]), float(it.z_bottom))))
+    depth = float(it.z_top - it.z_bottom)
+    if it.kind == "box":
+        return mrg_pb2.Interior(
+            shape="box", pose=bottom, size=mrg_pb2.Vec3(x=2 * it.half_x, y=2 * it.half_y, z=depth),
+            depth=depth, volume_m3=float(it.volume),
+        )
     return mrg_pb2.Interior(
-        shape="cylinder",
-        pose=pose_msg(Pose((0.0, 0.0, float(it.z_bottom)))),
-        radius=float(it.radius),
-        bottom_radius=float(getattr(it, "bottom_radius", it.radius)),
-        depth=float(it.z_top - it.z_bottom),
-        volume_m3=float(it.volume),
+        shape="cylinder", pose=bottom, radius=float(it.opening_radius),
+        bottom_radius=float(it.radius[0] * min(it.axis_scale)), depth=depth, volume_m3=float(it.volume),
     )
 
 

@@ -78,11 +78,15 @@ RELATION_TABLE: dict[str, CategoryRelations] = {
 }
 
 
+def category_relations(category: str, kind: str) -> CategoryRelations:
+    """A category's attributes and roles; every food has the food roles (cut, contain)."""
+    if kind == "food":
+        return RELATION_TABLE.get(category, _FOOD)
+    return RELATION_TABLE[category]
+
+
 def relations_of(model: "ObjectModel") -> CategoryRelations:
-    """The category's attributes and roles; every food has the food roles (cut, contain)."""
-    if model.kind == "food":
-        return RELATION_TABLE.get(model.category, _FOOD)
-    return RELATION_TABLE[model.category]
+    return category_relations(model.category, model.kind)
 
 
 def _part_points(model: "ObjectModel", affordances: Sequence[str]) -> np.ndarray:

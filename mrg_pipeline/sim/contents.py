@@ -20,22 +20,34 @@ BEAD_COLOR = (0.95, 0.78, 0.20, 1.0)
 
 
 def bead_layout(model, count: int) -> np.ndarray:
-    """``count`` bead centres in the object frame, inside ``model.interior``."""
+    """``count`` bead centres in the object frame, inside ``model.interior``.
+
+    Candidates lie on a square grid of pitch 2r + 0.8 mm, layer above layer from the bottom;
+    a candidate is kept when the bead's centre and its four horizontal extremes (grown by
+    1 mm) are all inside the interior, so no bead starts inside a wall.
+    """
     it = model.interior
     pitch = 2 * BEAD_RADIUS + 0.0008
-    reach = it.radius - BEAD_RADIUS - 0.001
-    n = int(math.floor(reach / pitch))
-    grid = [(i * pitch, j * pitch) for i in range(-n, n + 1) for j in range(-n, n + 1) if math.hypot(i * pitch, j * pitch) <= reach]
-    if not grid:
-        grid = [(0.0, 0.0)]
-    out = []
+    reach = it.opening_radius + BEAD_RADIUS
+    n = int(math.ceil(reach / pitch))
+    cx, cy = it.center
+    offsets = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float) * (BEAD_RADIUS + 0.001)
+    out: list[tuple[float, float, float]] = []
     z = it.z_bottom + BEAD_RADIUS + 0.001
-    while len(out) < count:
-        for x, y in grid:
-            out.append((x, y, z))
-            if len(out) == count:
-                break
+    while len(out) < count and z < it.z_top:
+        for i in range(-n, n + 1):
+            for j in range(-n, n + 1):
+                x, y = cx + i * pitch, cy + j * pitch
+                probe = np.column_stack([x + offsets[:, 0], y + offsets[:, 1], np.full(len(offsets), z)])
+                if np.all(it.contains(probe)):
+                    out.append((x, y, z))
+                    if len(out) == count:
+                        return np.array(out)
         z += pitch
+    if len(out) < count:
+        from mrg_pipeline.errors import SpecError
+
+        raise SpecError("contents", f"{model.category}.beads", f"only {len(out)} beads fit in this {model.category}, {count} asked")
     return np.array(out)
 
 

@@ -10,6 +10,7 @@ starts interpenetrating.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import sapien
@@ -131,17 +132,33 @@ class World:
     def bead_positions(self) -> np.ndarray:
         return np.array([b.get_pose().p for b in self.beads], dtype=float).reshape(-1, 3)
 
-    def settle(self, min_s: float = 1.0, max_s: float = 4.0, window_s: float = 0.5, tol_m: float = 0.001) -> SettleReport:
+    def run(self, n: int, on_tick: Callable[[], None] | None = None, tick_every: int = 10) -> None:
+        """Step ``n`` times, calling ``on_tick`` after every ``tick_every`` steps (recording)."""
+        for k in range(1, n + 1):
+            self.step()
+            if on_tick is not None and k % tick_every == 0:
+                on_tick()
+
+    def settle(
+        self,
+        min_s: float = 1.0,
+        max_s: float = 4.0,
+        window_s: float = 0.5,
+        tol_m: float = 0.001,
+        on_tick: Callable[[], None] | None = None,
+        tick_every: int = 10,
+    ) -> SettleReport:
         """Step until no object moved more than ``tol_m`` over the last ``window_s`` (≥ ``min_s``).
 
         The check compares positions one window apart, so a slow creep is caught as well as a
         bounce. Non-finite poses (an exploded simulation) raise :class:`SimulationError`.
+        ``on_tick`` is called every ``tick_every`` steps (50 Hz at the default timestep).
         """
         steps_per_window = max(1, int(round(window_s / self.physics.timestep)))
-        self.step(max(0, int(round(min_s / self.physics.timestep)) - steps_per_window))
+        self.run(max(0, int(round(min_s / self.physics.timestep)) - steps_per_window), on_tick, tick_every)
         ref = np.concatenate([self.object_positions(), self.bead_positions()])
         while True:
-            self.step(steps_per_window)
+            self.run(steps_per_window, on_tick, tick_every)
             now = np.concatenate([self.object_positions(), self.bead_positions()])
             if not np.all(np.isfinite(now)):
                 raise SimulationError("the simulation became unstable while settling (non-finite poses)")

@@ -1,0 +1,102 @@
+"""``mrg-run``: run one episode of a scene through every stage and record it to one MCAP file."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from mrg_pipeline.cli._common import run_main
+from mrg_pipeline.errors import MrgError, UnknownNameError
+from mrg_pipeline.scene.spec import load_scene, parse_task_option
+
+DEFAULT_SCENE = "kitchen-demo"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from mrg_pipeline.episode import METHODS
+
+    p = argparse.ArgumentParser(
+        prog="mrg-run",
+        description=(
+            "Run one manipulation episode in simulation (scene, capture, MRG, task recognition, "
+            "affordance, motion, execution, outcome) and record every stage to one .mcap file. "
+            "Prints the file's path. Stages not implemented in this version are recorded as "
+            "'not available'."
+        ),
+    )
+    p.add_argument("--scene", default=DEFAULT_SCENE, help=f"scene name in episodes/scenes, suite scene name, or a YAML file (default: {DEFAULT_SCENE})")
+    p.add_argument("--method", default="arnet", help=f"MRG method: {', '.join(METHODS)} (default: arnet)")
+    p.add_argument("--seed", type=int, help="override the scene's seed (objects, placement, task, camera jitter)")
+    p.add_argument("--task", help="override the task: auto, REL (e.g. scoop) or REL:SUBJECT:OBJECT (object indices)")
+    p.add_argument("--out", type=Path, help="output .mcap file or directory (default: episodes/runs/<scene>/)")
+    p.add_argument("--dry-run", action="store_true", help="print the scene's objects and GT MRG, simulate nothing")
+    p.add_argument("--quiet", action="store_true", help="print only the output path")
+    return p
+
+
+def _resolve_out(out: Path | None, spec, method: str) -> Path:
+    from mrg_pipeline.episode import default_output
+
+    if out is None:
+        return default_output(spec, method)
+    if out.suffix == ".mcap":
+        return out
+    if out.suffix:
+        raise MrgError(f"--out {out}: expected a directory or a file ending in .mcap")
+    return out / default_output(spec, method).name
+
+
+def describe(scene) -> str:
+    """A human-readable listing of a scene's objects and GT MRG."""
+    lines = [f"scene {scene.spec.name} (split {scene.spec.split}, seed {scene.spec.seed}, from {scene.spec.source})", "objects:"]
+    for o in scene.objects:
+        x, y, _ = o.pose.p
+        extra = f", {o.beads} beads" if o.beads else ""
+        lines.append(f"  [{o.index}] {o.name:<12} {o.kind:<4} at x={x:+.3f} y={y:+.3f}{extra}")
+    lines.append(f"GT MRG ({len(scene.triplets)} relationships):")
+    for t in scene.triplets:
+        mark = "  <- task" if t == scene.task else ""
+        lines.append(f"  {scene.objects[t.subject].name} --{t.relation.label}--> {scene.objects[t.object].name}{mark}")
+    return "\n".join(lines)
+
+
+def _body(argv: Sequence[str] | None) -> int:
+    from mrg_pipeline.episode import METHODS, run_episode
+    from mrg_pipeline.scene.instantiate import instantiate
+
+    args = build_parser().parse_args(argv)
+    if args.method not in METHODS:
+        raise UnknownNameError(f"unknown method {args.method!r} (known: {', '.join(METHODS)})")
+    spec = load_scene(args.scene)
+    if args.seed is not None:
+        if args.seed < 0:
+            raise MrgError(f"--seed {args.seed}: must be a non-negative integer")
+        spec = spec.with_overrides(seed=args.seed)
+    if args.task is not None:
+        spec = spec.with_overrides(task=parse_task_option(args.task, len(spec.objects)))
+    if args.dry_run:
+        print(describe(instantiate(spec)))
+        return 0
+    out = _resolve_out(args.out, spec, args.method)
+
+    def progress(stage: str, status: str, wall: float) -> None:
+        if not args.quiet:
+            print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
+
+    try:
+        result = run_episode(spec, args.method, out, progress=progress)
+    except KeyboardInterrupt:
+        print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
+        return 130
+    print(result.path)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run_main("mrg-run", _body, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
