@@ -156,15 +156,16 @@ def run_episode(
     settle: SettleReport | None = None
     with writer:
 
-        def rec(topic: str, msg, t_ns: int) -> None:
+        def rec(topic: str, build: Callable[[], object], t_ns: int) -> None:
+            """Build a message and write it; both count as the recorder's time."""
             t = time.perf_counter()
-            writer.write_proto(topic, msg, t_ns)
+            writer.write_proto(topic, build(), t_ns)
             clock.recorder_s += time.perf_counter() - t
 
         def event(stage: str, status: str, start_ns: int, end_ns: int, wall: float, message: str = "") -> None:
             ev = StageEvent(stage, status, start_ns, end_ns, wall, message)
             clock.events.append(ev)
-            rec(topics.STAGE, encode.stage_msg(ev), end_ns)
+            rec(topics.STAGE, lambda: encode.stage_msg(ev), end_ns)
             report(stage, status, wall)
 
         t = time.perf_counter()
@@ -177,23 +178,23 @@ def run_episode(
         rng = np.random.default_rng([spec.seed, 4])
         cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
         world = World(scene, cam_pose, physics)
-        rec(topics.TF, foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)
+        rec(topics.TF, lambda: foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)
 
         def tick() -> None:
-            rec(topics.TF, foxglove.frame_transforms(world.time_ns, tf_frames(world)), world.time_ns)
+            rec(topics.TF, lambda: foxglove.frame_transforms(world.time_ns, tf_frames(world)), world.time_ns)
 
         tick()
         settle = world.settle(on_tick=tick)
         cap, gt = capture(world, rng, depth_noise=spec.camera.depth_noise)
         ts = cap.stamp_ns
-        rec(topics.CAMERA_CALIBRATION, foxglove.camera_calibration(ts, CAMERA_FRAME, cap.intrinsics), ts)
-        rec(topics.CAMERA_COLOR, foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
-        rec(topics.CAMERA_DEPTH, foxglove.depth_image(ts, CAMERA_FRAME, cap.depth), ts)
-        rec(topics.SCENE, encode.scene_msg(scene, world.object_poses()), ts)
-        rec(topics.GT_MRG, encode.graph_msg(gt_graph(scene, gt)), ts)
+        rec(topics.CAMERA_CALIBRATION, lambda: foxglove.camera_calibration(ts, CAMERA_FRAME, cap.intrinsics), ts)
+        rec(topics.CAMERA_COLOR, lambda: foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
+        rec(topics.CAMERA_DEPTH, lambda: foxglove.depth_image(ts, CAMERA_FRAME, cap.depth), ts)
+        rec(topics.SCENE, lambda: encode.scene_msg(scene, world.object_poses()), ts)
+        rec(topics.GT_MRG, lambda: encode.graph_msg(gt_graph(scene, gt)), ts)
         empty = Box(0.0, 0.0, -1.0, -1.0)
         request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, empty), gt.boxes.get(scene.task.object, empty))
-        rec(topics.TASK, encode.task_msg(request, TASK_IOU), ts)
+        rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
         msg = f"settled in {settle.sim_s:.2f} s sim (max motion {settle.max_motion_m * 1000:.2f} mm over the last {settle.window_s} s)"
         hidden = [scene.objects[i].name for i in range(len(scene.objects)) if i not in gt.boxes]
         if hidden:

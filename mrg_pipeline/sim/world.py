@@ -45,10 +45,6 @@ class SettleReport:
     settled: bool
 
 
-def _pose_to_sapien(pose: Pose) -> sapien.Pose:
-    return sapien.Pose(list(pose.p), list(pose.q))
-
-
 def pose_from_sapien(pose: sapien.Pose) -> Pose:
     return Pose(tuple(float(v) for v in pose.p), tuple(float(v) for v in pose.q))  # type: ignore[arg-type]
 
@@ -109,6 +105,11 @@ class World:
         b.add_box_visual(sapien.Pose([0.35, 1.6, 0.5]), [3.0, 0.01, 1.3], material=wall, name="wall")
         b.add_box_visual(sapien.Pose([0.35, -1.6, 0.5]), [3.0, 0.01, 1.3], material=wall, name="wall")
         self.table = b.build_static(name="table")
+
+    def table_render_shapes(self, name: str) -> list:
+        """The table's render shapes called ``name`` (e.g. "table_top"), for tests and GT."""
+        body = self.table.find_component_by_type(sapien.render.RenderBodyComponent)
+        return [s for s in body.render_shapes if s.name == name]
 
     # ------------------------------------------------------------------ stepping
 

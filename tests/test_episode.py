@@ -1,0 +1,112 @@
+"""End to end: one real kitchen-demo episode through SAPIEN into an MCAP file, read back.
+
+Marked slow: each episode builds and settles a real SAPIEN world and renders (≈ 5–10 s).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from mrg_pipeline.episode import STAGES, run_episode
+from mrg_pipeline.record import topics
+from mrg_pipeline.record.reader import EpisodeReader
+from mrg_pipeline.scene.spec import load_scene
+
+pytestmark = pytest.mark.slow
+
+PRODUCED_TOPICS = {
+    topics.ROBOT_DESCRIPTION, topics.TF, topics.CAMERA_COLOR, topics.CAMERA_DEPTH, topics.CAMERA_CALIBRATION,
+    topics.SCENE, topics.GT_MRG, topics.TASK, topics.STAGE,
+}
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("episodes")
+    spec = load_scene("kitchen-demo")
+    return [run_episode(spec, "arnet", out / f"run{k}.mcap") for k in range(2)]
+
+
+def _messages(path: Path, topic: str):
+    return [m.message for m in EpisodeReader(path).messages([topic])]
+
+
+def test_episode_file_is_complete_and_self_describing(two_runs):
+    result = two_runs[0]
+    assert result.path.exists() and not result.path.with_name(result.path.name + ".partial").exists()
+    reader = EpisodeReader(result.path)
+    assert not reader.partial
+    assert set(reader.counts()) == PRODUCED_TOPICS
+    assert reader.episode["scene"] == "kitchen-demo" and reader.episode["seed"] == "7"
+    assert reader.episode["schema_version"] == topics.SCHEMA_VERSION
+    assert reader.result["status"] == "finished"
+    stages = {m.stage: m.status for m in _messages(result.path, topics.STAGE)}
+    assert list(stages) == list(STAGES)
+    assert stages["scene"] == stages["capture"] == "ok"
+    assert all(stages[s] == "not available" for s in STAGES[2:])
+    scene = _messages(result.path, topics.SCENE)[0]
+    assert [o.category for o in scene.objects] == ["spoon", "bowl", "cup", "knife", "apple"]
+    gt = _messages(result.path, topics.GT_MRG)[0]
+    assert len(gt.edges) == 6 and len(gt.nodes) == 5
+    task = _messages(result.path, topics.TASK)[0]
+    assert (task.relation_name, task.subject, task.object) == ("scoop", 0, 1)
+
+
+def test_tf_covers_every_link_object_and_the_camera(two_runs):
+    frames = set()
+    for msg in _messages(two_runs[0].path, topics.TF):
+        frames.update(t.child_frame_id for t in msg.transforms)
+    assert {"base_link", "end_effector_link", "tool_frame", "left_finger_link", "right_finger_link"} <= frames
+    assert {"spoon_1", "bowl_1", "cup_1", "knife_1", "apple_1", "camera_color_optical_frame"} <= frames
+
+
+def test_same_scene_and_seed_give_the_same_episode(two_runs):
+    a, b = (r.path for r in two_runs)
+    for topic in (topics.TF, topics.SCENE, topics.GT_MRG, topics.CAMERA_DEPTH, topics.CAMERA_COLOR):
+        assert [m.SerializeToString() for m in _messages(a, topic)] == [m.SerializeToString() for m in _messages(b, topic)], topic
+
+
+def test_recorder_share_is_reported(two_runs):
+    r = two_runs[0]
+    assert 0 < r.recorder_wall_s < r.total_wall_s
+    assert float(EpisodeReader(r.path).result["recorder_wall_s"]) > 0
+
+
+def test_truncated_episode_recovers_whole_chunks_and_says_partial(two_runs, tmp_path):
+    data = two_runs[0].path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    reader = EpisodeReader(cut)
+    assert reader.partial and reader.problem
+    got = list(reader.messages())
+    full = list(EpisodeReader(two_runs[0].path).messages())
+    assert 0 < len(got) < len(full)
+    # what was recovered is exactly a prefix-consistent subset of the real messages
+    full_set = {(m.topic, m.log_time_ns, bytes(m.message) if isinstance(m.message, bytes) else m.message.SerializeToString()) for m in full}
+    assert all((m.topic, m.log_time_ns, bytes(m.message) if isinstance(m.message, bytes) else m.message.SerializeToString()) in full_set for m in got)
+
+
+def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path):
+    out = tmp_path / "int.mcap"
+    partial = tmp_path / "int.mcap.partial"
+    proc = subprocess.Popen([sys.executable, "-m", "mrg_pipeline.cli.run", "--scene", "kitchen-demo", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not partial.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert partial.exists(), "the episode never started writing"
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and out.exists() and not partial.exists()
+    reader = EpisodeReader(out)
+    assert reader.result["status"] == "interrupted"
+    assert reader.counts().get(topics.ROBOT_DESCRIPTION) == 1
