@@ -178,6 +178,7 @@ def run_episode(
         rng = np.random.default_rng([spec.seed, 4])
         cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
         world = World(scene, cam_pose, physics)
+        t_built = time.perf_counter()
         rec(topics.TF, lambda: foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)
 
         def tick() -> None:
@@ -185,7 +186,9 @@ def run_episode(
 
         tick()
         settle = world.settle(on_tick=tick)
+        t_settled = time.perf_counter()
         cap, gt = capture(world, rng, depth_noise=spec.camera.depth_noise)
+        t_rendered = time.perf_counter()
         ts = cap.stamp_ns
         rec(topics.CAMERA_CALIBRATION, lambda: foxglove.camera_calibration(ts, CAMERA_FRAME, cap.intrinsics), ts)
         rec(topics.CAMERA_COLOR, lambda: foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
@@ -195,7 +198,11 @@ def run_episode(
         empty = Box(0.0, 0.0, -1.0, -1.0)
         request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, empty), gt.boxes.get(scene.task.object, empty))
         rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
-        msg = f"settled in {settle.sim_s:.2f} s sim (max motion {settle.max_motion_m * 1000:.2f} mm over the last {settle.window_s} s)"
+        msg = (
+            f"settled in {settle.sim_s:.2f} s sim (max motion {settle.max_motion_m * 1000:.2f} mm over the last "
+            f"{settle.window_s} s); wall: build {t_built - t0:.2f} s, settle {t_settled - t_built:.2f} s, "
+            f"render {t_rendered - t_settled:.2f} s"
+        )
         hidden = [scene.objects[i].name for i in range(len(scene.objects)) if i not in gt.boxes]
         if hidden:
             msg += f"; not visible: {', '.join(hidden)}"

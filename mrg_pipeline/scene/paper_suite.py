@@ -100,7 +100,13 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=suites_dir() / "paper.yaml")
     p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--check", action="store_true", help="print the suite's statistics without rewriting it")
     args = p.parse_args(argv)
+    if args.check:
+        from mrg_pipeline.scene.suite import load_suite
+
+        print_stats([s.to_dict() for s in load_suite(args.out).scenes])
+        return 0
     scenes = generate(args.seed)
     doc = {
         "name": "paper",
@@ -110,12 +116,19 @@ def main(argv: list[str] | None = None) -> int:
         "scenes": scenes,
     }
     args.out.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
-    for split in SPLITS:
-        counts = [len(instantiate(parse_scene(s)).triplets) for s in scenes if s["split"] == split]
-        print(f"{split:<6} {len(counts)} scenes, GT relationships per scene: mean {statistics.mean(counts):.2f}, "
-              f"min {min(counts)}, max {max(counts)}")
+    print_stats(scenes)
     print(f"wrote {args.out}")
     return 0
+
+
+def print_stats(scenes: list[dict]) -> None:
+    """Per split: scene count, GT relationships per scene (mean, min, max), task relations."""
+    for split in SPLITS:
+        specs = [parse_scene(s) for s in scenes if s["split"] == split]
+        counts = [len(instantiate(s).triplets) for s in specs]
+        rels = sorted({s.task.relation.label for s in specs})
+        print(f"{split:<6} {len(counts)} scenes, GT relationships per scene: mean {statistics.mean(counts):.2f}, "
+              f"min {min(counts)}, max {max(counts)}; task relations {', '.join(rels)}")
 
 
 if __name__ == "__main__":

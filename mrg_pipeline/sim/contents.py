@@ -1,6 +1,9 @@
 """Granular contents: the beads that containers hold (poured, scooped, dumped later).
 
-Beads are 6 mm spheres (radius 3 mm, 0.25 g, friction 0.5), as in DESIGN §4. They are laid in
+Beads are 6 mm spheres (radius 3 mm, 0.25 g, friction 0.8), as in DESIGN §4. A rigid sphere
+has no rolling resistance in PhysX, so a bead on a curved bowl bottom would rock for many
+seconds; angular damping (:data:`BEAD_ANGULAR_DAMPING`, 1/s) stands in for the rolling
+friction of real granular material. They are laid in
 a square grid, layer by layer, inside the container's interior (shrunk by one bead radius plus
 a 1 mm margin from its walls), then fall the last millimetre when the world settles.
 """
@@ -17,6 +20,9 @@ from mrg_pipeline.types import Pose
 BEAD_RADIUS = 0.003
 BEAD_MASS = 0.00025
 BEAD_COLOR = (0.95, 0.78, 0.20, 1.0)
+BEAD_FRICTION = 0.8
+BEAD_ANGULAR_DAMPING = 8.0
+BEAD_LINEAR_DAMPING = 0.5
 
 
 def bead_layout(model, count: int) -> np.ndarray:
@@ -54,7 +60,7 @@ def bead_layout(model, count: int) -> np.ndarray:
 def add_beads(scene: sapien.Scene, model, pose: Pose, count: int, prefix: str) -> list[sapien.Entity]:
     """Add ``count`` dynamic beads inside the container ``model`` placed at ``pose``."""
     world = pose.matrix()
-    mat = scene.create_physical_material(0.5, 0.5, 0.0)
+    mat = scene.create_physical_material(BEAD_FRICTION, BEAD_FRICTION, 0.0)
     vis = sapien.render.RenderMaterial(base_color=list(BEAD_COLOR), roughness=0.4)
     beads = []
     for k, p in enumerate(bead_layout(model, count)):
@@ -63,6 +69,9 @@ def add_beads(scene: sapien.Scene, model, pose: Pose, count: int, prefix: str) -
         b.add_sphere_visual(radius=BEAD_RADIUS, material=vis)
         b.set_mass_and_inertia(BEAD_MASS, sapien.Pose(), [0.4 * BEAD_MASS * BEAD_RADIUS**2] * 3)
         entity = b.build(name=f"{prefix}_{k}")
+        body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        body.set_angular_damping(BEAD_ANGULAR_DAMPING)
+        body.set_linear_damping(BEAD_LINEAR_DAMPING)
         entity.set_pose(sapien.Pose((world @ np.append(p, 1.0))[:3]))
         beads.append(entity)
     return beads

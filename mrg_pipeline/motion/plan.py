@@ -1,0 +1,215 @@
+"""The motion stage's planner: primitive waypoints → IK per waypoint → timed joint trajectory.
+
+``plan(inputs, start_q)`` tries the primitive's variants (:func:`primitives.grasp_variants`)
+in order. For one variant it solves every waypoint in sequence, each IK warm-started from the
+previous solution (a joint-space waypoint that does not converge from there is retried once
+from the nominal posture); a ``linear`` waypoint is reached through IK of intermediate poses
+every 1 cm / 3° along the straight tool path (:func:`trajectory.interpolate_poses`). A waypoint
+(or intermediate pose) is accepted when its residuals are within :class:`PlanTolerance`
+(5 mm, 3°) and no arm geom is closer to the table than the IK's limit allows. The first variant
+whose every waypoint is accepted is time-parameterised, and the sampled trajectory is checked
+for table clearance between waypoints too. If no variant is accepted the plan is
+``reachable=False`` with an error that names the waypoint and its residual, from the variant
+that got furthest; nothing is raised for an unreachable task.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from mrg_pipeline.motion.ik import IKResult, IKSolver
+from mrg_pipeline.motion.primitives import GraspVariant, PrimitiveInputs, Waypoint, grasp_variants, waypoints
+from mrg_pipeline.motion.trajectory import (
+    JointTrajectory,
+    PathSegment,
+    interpolate_poses,
+    solve_cartesian_path,
+    time_parameterise,
+)
+from mrg_pipeline.sim.robot import GRIPPER_MAX_OPENING, HOME_Q
+from mrg_pipeline.types import Pose
+
+#: Gripper opening targets (m) of the waypoint gripper actions.
+GRIPPER_TARGETS: dict[str, float | None] = {"open": GRIPPER_MAX_OPENING, "close": 0.0, "hold": None}
+
+
+@dataclass(frozen=True)
+class PlanTolerance:
+    """Acceptance of a waypoint: residuals and the table clearance of every arm geom (m)."""
+
+    position_m: float = 0.005
+    angle_rad: float = math.radians(3.0)
+    clearance_m: float = 0.001
+    trajectory_check_stride: int = 5  # check every n-th trajectory sample for clearance
+
+
+@dataclass(frozen=True)
+class PlannedWaypoint:
+    """A waypoint with its IK outcome: target and reached tool poses, residuals, solution."""
+
+    waypoint: Waypoint
+    reached_pose: Pose
+    position_error_m: float
+    angle_error_rad: float
+    q: tuple[float, ...]
+    converged: bool
+    clearance_m: float
+    accepted: bool
+
+    @property
+    def name(self) -> str:
+        return self.waypoint.name
+
+    @property
+    def target_pose(self) -> Pose:
+        return self.waypoint.tool_pose
+
+
+@dataclass(frozen=True)
+class MotionPlan:
+    """The motion stage's output.
+
+    ``waypoints`` hold every planned waypoint up to (and including) the first rejected one;
+    ``trajectory`` is ``None`` unless ``reachable``; ``error`` is empty when reachable.
+    ``variant`` describes the grasp/action alternative used (or the furthest one tried).
+    """
+
+    primitive: str
+    joint_names: tuple[str, ...]
+    start_q: tuple[float, ...]
+    waypoints: tuple[PlannedWaypoint, ...]
+    trajectory: JointTrajectory | None
+    reachable: bool
+    error: str
+    variant: str
+    variants_tried: int
+    planning_time_s: float
+
+    @property
+    def max_position_error_m(self) -> float:
+        return max((w.position_error_m for w in self.waypoints), default=0.0)
+
+    @property
+    def max_angle_error_rad(self) -> float:
+        return max((w.angle_error_rad for w in self.waypoints), default=0.0)
+
+
+@dataclass(frozen=True)
+class _Attempt:
+    planned: tuple[PlannedWaypoint, ...]
+    segments: tuple[PathSegment, ...]
+    error: str
+
+
+def _accept(r: IKResult, tol: PlanTolerance) -> bool:
+    return r.position_error_m <= tol.position_m and r.angle_error_rad <= tol.angle_rad and r.clearance_m >= tol.clearance_m
+
+
+def _describe(name: str, r: IKResult, tol: PlanTolerance, where: str = "") -> str:
+    at = f" ({where})" if where else ""
+    return (
+        f"waypoint {name!r}{at} unreachable: position error {r.position_error_m * 1000:.1f} mm, "
+        f"angle error {math.degrees(r.angle_error_rad):.2f}°, table clearance {r.clearance_m * 1000:.1f} mm "
+        f"(tolerance {tol.position_m * 1000:.0f} mm / {math.degrees(tol.angle_rad):.0f}° / ≥ {tol.clearance_m * 1000:.0f} mm)"
+    )
+
+
+def _planned(wp: Waypoint, r: IKResult, ok: bool) -> PlannedWaypoint:
+    return PlannedWaypoint(wp, r.reached_pose, r.position_error_m, r.angle_error_rad, r.q, r.converged, r.clearance_m, ok)
+
+
+def _attempt(solver: IKSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance) -> _Attempt:
+    q = start_q
+    prev_pose = solver.forward(start_q)
+    planned: list[PlannedWaypoint] = []
+    segments: list[PathSegment] = []
+    for wp in wps:
+        if wp.linear:
+            poses = interpolate_poses(prev_pose, wp.tool_pose)
+            results = solve_cartesian_path(solver, poses, q)
+            bad = next((k for k, r in enumerate(results) if not _accept(r, tol)), None)
+            if bad is not None or len(results) < len(poses):
+                k = len(results) - 1 if bad is None else bad
+                r = results[k]
+                planned.append(_planned(wp, r, False))
+                where = "" if k == len(poses) - 1 else f"straight path, step {k + 1} of {len(poses)}"
+                return _Attempt(tuple(planned), tuple(segments), _describe(wp.name, r, tol, where))
+            knots = np.array([q] + [r.q for r in results])
+            r = results[-1]
+            kind = "linear"
+        else:
+            r = solver.solve(wp.tool_pose, q)
+            if not _accept(r, tol):
+                retry = solver.solve(wp.tool_pose, solver.nominal_q)
+                if _accept(retry, tol) or retry.position_error_m < r.position_error_m:
+                    r = retry
+            if not _accept(r, tol):
+                planned.append(_planned(wp, r, False))
+                return _Attempt(tuple(planned), tuple(segments), _describe(wp.name, r, tol))
+            knots = np.array([q, r.q])
+            kind = "joint"
+        planned.append(_planned(wp, r, True))
+        segments.append(PathSegment(wp.name, knots, wp.dwell_s, GRIPPER_TARGETS[wp.gripper], kind))
+        q, prev_pose = r.q, wp.tool_pose
+    return _Attempt(tuple(planned), tuple(segments), "")
+
+
+def _check_clearance(solver: IKSolver, traj: JointTrajectory, tol: PlanTolerance) -> str:
+    """Empty if every checked sample keeps the arm clear of the table, else the error."""
+    n = len(traj.times_s)
+    idx = list(range(0, n, max(1, tol.trajectory_check_stride)))
+    if idx[-1] != n - 1:
+        idx.append(n - 1)
+    for i in idx:
+        c = solver.clearance(traj.positions[i])
+        if c < tol.clearance_m:
+            seg = next((s.name for s in traj.segments if s.start <= i <= s.end), "?")
+            return (
+                f"trajectory segment {seg!r} passes {c * 1000:.1f} mm from the table at t = {traj.times_s[i]:.2f} s "
+                f"(≥ {tol.clearance_m * 1000:.0f} mm required)"
+            )
+    return ""
+
+
+def plan(
+    inputs: PrimitiveInputs,
+    start_q: Sequence[float] = HOME_Q,
+    solver: IKSolver | None = None,
+    tolerance: PlanTolerance = PlanTolerance(),
+    variants: Sequence[GraspVariant] | None = None,
+) -> MotionPlan:
+    """Plan ``inputs.relation``'s primitive from arm configuration ``start_q`` (never raises for
+    an unreachable task; see the module docstring)."""
+    t0 = time.perf_counter()
+    solver = IKSolver() if solver is None else solver
+    q0 = tuple(float(v) for v in start_q)
+    tried = tuple(grasp_variants(inputs) if variants is None else variants)
+    best: tuple[int, _Attempt, GraspVariant] | None = None
+    for k, variant in enumerate(tried):
+        attempt = _attempt(solver, waypoints(inputs, variant), q0, tolerance)
+        if not attempt.error:
+            traj = time_parameterise(
+                q0, attempt.segments, GRIPPER_MAX_OPENING, solver.joint_names, solver.velocity_limits
+            )
+            err = _check_clearance(solver, traj, tolerance)
+            if not err:
+                return MotionPlan(
+                    inputs.relation.label, solver.joint_names, q0, attempt.planned, traj, True, "",
+                    variant.label(), k + 1, time.perf_counter() - t0,
+                )
+            attempt = _Attempt(attempt.planned, attempt.segments, err)
+        score = sum(w.accepted for w in attempt.planned)
+        if best is None or score > best[0]:
+            best = (score, attempt, variant)
+    assert best is not None
+    _, attempt, variant = best
+    return MotionPlan(
+        inputs.relation.label, solver.joint_names, q0, attempt.planned, None, False,
+        f"{inputs.relation.label}: {attempt.error} [best of {len(tried)} grasp variants: {variant.label()}]",
+        variant.label(), len(tried), time.perf_counter() - t0,
+    )

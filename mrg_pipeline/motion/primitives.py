@@ -1,0 +1,483 @@
+"""Motion primitives: one per relation (DESIGN §7), from observed points to Cartesian waypoints.
+
+Who is held, who is the target
+------------------------------
+For scoop, pour, cut, wipe and dump the robot holds the *subject* and acts on the *object*.
+For contain the subject is the container: the robot holds the *object* (the item) and puts it
+into the subject. :class:`PrimitiveInputs` therefore speaks of the **held** body (grasped) and
+the **target** body (acted on); the motion stage maps subject/object to held/target by the
+relation (:func:`held_and_target`).
+
+Grasp conventions (tool frame: z = approach, out of the fingers; x = the direction the fingers
+close along; y = z × x; origin between the pads, 1 cm above the fingertips)
+-------------------------------------------------------------------------------------------
+``grasp_axis`` is the principal axis of the grasp region's 3-D points (DESIGN §3.5): the
+direction the grasped part extends along (a handle's length). The fingers close *across* it:
+the grasp axis lies across the gap between the pads.
+
+* **Top-down grasp** (``|axis_z| < cos 45°``: handles, rims of flat plates, foods): tool z =
+  −world z, tool x = the horizontal direction perpendicular to the grasp axis, its sign the one
+  nearer the arm's natural wrist yaw at that azimuth ψ, ``(sin ψ, −cos ψ, 0)``. The tool frame
+  sits :data:`GRASP_DEPTH` below the observed (top) surface point, but never below
+  :data:`MIN_GRASP_Z` (fingertips 3 mm above the table).
+* **Rim grasp** (near-vertical grasp axis: the wrap-grasp region of a container's wall or a
+  mug's loop handle): top-down pinch of the wall at the rim, on the side the grasp point was
+  seen: tool x radial (across the wall), tool frame :data:`RIM_GRASP_DEPTH` below the rim at
+  radius ``held_opening_radius`` from ``held_center``.
+* Variants (tried in order by the planner, :func:`grasp_variants`): the gripper turned by π
+  about its approach (the fingers are symmetric) and the approach tilted outward (away from
+  the arm's base) by 25° or 45° about the tool x or y axis, for far targets where a vertical
+  approach is out of reach.
+
+Held-body motion: the held body is rigid in the hand, so if the tool is at ``(R_g, p_g)`` when
+it closes, a body point ``b₀`` (world, at rest) is at ``p + R R_gᵀ (b₀ − p_g)`` when the tool is
+at ``(R, p)``. To turn the body by a world rotation ``Q`` (relative to its rest orientation) and
+bring its point ``b₀`` to ``t``: ``R = Q R_g``, ``p = t − Q (b₀ − p_g)`` (:func:`carry`).
+Rotations ``Rot(u, θ)`` are Rodrigues': ``I + sin θ [u]ₓ + (1 − cos θ) [u]ₓ²``; tilting a
+horizontal direction ``w`` about ``n = ẑ × w`` by +θ turns it *down* toward −ẑ, and ``ẑ``
+about ``ẑ × w`` turns toward ``w``.
+
+Heights: every object rests on the table, so the held body's lowest point is at z = 0 at
+grasp time; lifting it by Δ puts its bottom at Δ. Transport lifts to clear the target's top by
+:data:`CLEARANCE`. Apart from waypoints flagged ``contact`` (the held tool touches the target),
+the tool frame stays ≥ 1 cm above the table (the fingertips ≥ 3 mm: the IK's table limit).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Literal
+
+import numpy as np
+
+from mrg_pipeline.types import Pose, Relation
+
+Vec3 = tuple[float, float, float]
+GripperAction = Literal["open", "close", "hold"]
+
+#: Tool frame below the observed top surface at a top-down grasp (m).
+GRASP_DEPTH = 0.005
+#: Lowest tool-frame height of a grasp (m): fingertips (1 cm beyond the tool frame) 3 mm up.
+MIN_GRASP_Z = 0.013
+#: Tool frame below the rim for a rim grasp (m).
+RIM_GRASP_DEPTH = 0.015
+#: Distance of the pre-grasp pose back along the approach (m).
+PRE_GRASP = 0.10
+#: Clearance of the held body over the target's top while carried (m).
+CLEARANCE = 0.05
+#: Smallest lift after grasping (m).
+MIN_LIFT = 0.08
+#: Time to close the gripper on the object (s), see trajectory.GRIPPER_RAMP_S.
+CLOSE_DWELL_S = 0.6
+
+SCOOP_PITCH = math.radians(35.0)
+POUR_ANGLE = math.radians(110.0)
+DUMP_ANGLE = math.radians(135.0)
+CUT_PITCH = math.radians(30.0)
+#: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
+CUT_DEPTH_FRACTION = 0.1
+#: Press the wiping surface this far below the observed target surface (m).
+WIPE_PRESS = 0.004
+DEFAULT_BLADE_HALF_WIDTH = 0.015
+
+
+@dataclass(frozen=True)
+class PrimitiveInputs:
+    """What the perception stages observed, in the world frame (m). See the module docstring.
+
+    * ``grasp_point``: middle of the held body's grasp region (its observed top surface).
+    * ``grasp_axis``: unit principal axis of the grasp region's points (fingers close across it).
+    * ``effect_point``: middle of the target's region the relation acts on (contain region of a
+      container, i.e. its floor or contents surface; the body top of a food; the wiped surface).
+    * ``held_height`` / ``target_height``: top of each body above the table.
+    * ``target_rim_height``: rim of a target container (``None``: ``target_height``).
+    * ``target_opening_radius``: radius of the target's opening or wiped surface (0 if none).
+    * ``functional_offset``: the held body's functional part (spoon head, blade centre, cup
+      opening centre, wiping surface centre, plate/pan contents centre) minus ``grasp_point``.
+    * ``functional_half_width``: half extent of the functional part across the grasp axis
+      (knife: blade half-height); 0 = unknown (a default is used).
+    * ``edge_direction``: for blades, the horizontal direction from the blade's centre to its
+      edge at rest (``None``: the part of ``functional_offset`` across the grasp axis).
+    * ``held_center``: footprint centre of the held body (needed for rim grasps).
+    * ``held_opening_radius``: rim radius of a held container (rim grasp, pour lip).
+    """
+
+    relation: Relation
+    grasp_point: Vec3
+    grasp_axis: Vec3
+    effect_point: Vec3
+    held_height: float
+    target_height: float
+    target_rim_height: float | None = None
+    target_opening_radius: float = 0.0
+    functional_offset: Vec3 = (0.0, 0.0, 0.0)
+    functional_half_width: float = 0.0
+    edge_direction: Vec3 | None = None
+    held_center: Vec3 | None = None
+    held_opening_radius: float = 0.0
+
+    @property
+    def rim_height(self) -> float:
+        return self.target_height if self.target_rim_height is None else self.target_rim_height
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A named tool-frame target; ``gripper`` acts on arrival, then the arm holds ``dwell_s``.
+
+    ``linear``: reach it along a straight tool path from the previous waypoint.
+    ``contact``: the held tool is designed to touch the target here.
+    """
+
+    name: str
+    tool_pose: Pose
+    gripper: GripperAction = "hold"
+    dwell_s: float = 0.0
+    linear: bool = False
+    contact: bool = False
+
+
+@dataclass(frozen=True)
+class GraspVariant:
+    """A grasp alternative: gripper turned by π about its approach (``flip``), approach tilted
+    outward by ``tilt_rad`` about tool ``tilt_axis`` ('x' or 'y'), and a relation-specific
+    alternative ``action`` (pour/dump tilt direction, cut pitch, wipe stroke direction)."""
+
+    flip: bool = False
+    tilt_rad: float = 0.0
+    tilt_axis: str = "x"
+    action: int = 0
+
+    def label(self) -> str:
+        return f"flip={int(self.flip)} tilt={math.degrees(self.tilt_rad):.0f}°/{self.tilt_axis} action={self.action}"
+
+
+def held_and_target(relation: Relation) -> tuple[str, str]:
+    """Which of ``("subject", "object")`` is held and which is the target, for ``relation``."""
+    return ("object", "subject") if relation is Relation.CONTAIN else ("subject", "object")
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers
+# --------------------------------------------------------------------------------------------
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        if fallback is None:
+            raise ValueError("zero vector")
+        return _unit(fallback)
+    return np.asarray(v, float) / n
+
+
+def rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' rotation matrix about unit ``axis`` by ``angle`` (rad)."""
+    u = _unit(np.asarray(axis, float))
+    k = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
+def pose_of(r: np.ndarray, p: np.ndarray) -> Pose:
+    m = np.eye(4)
+    m[:3, :3] = r
+    m[:3, 3] = p
+    return Pose.from_matrix(m)
+
+
+def _horizontal(v: np.ndarray) -> np.ndarray:
+    return np.array([v[0], v[1], 0.0])
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """The tool frame at the grasp: rotation ``r`` (3×3) and position ``p`` (world)."""
+
+    r: np.ndarray
+    p: np.ndarray
+
+
+def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> Grasp:
+    """The tool frame that grasps the held body (module docstring: top-down or rim grasp)."""
+    g = np.asarray(inputs.grasp_point, float)
+    a = _unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
+    psi = math.atan2(g[1], g[0])
+    natural = np.array([math.sin(psi), -math.cos(psi), 0.0])
+    if abs(a[2]) < math.cos(math.radians(45.0)):
+        x = _unit(np.cross(_Z, _horizontal(a)))
+        p = np.array([g[0], g[1], max(g[2] - GRASP_DEPTH, MIN_GRASP_Z)])
+    else:
+        c = np.asarray(inputs.held_center if inputs.held_center is not None else g, float)
+        radial = _unit(_horizontal(g - c), -_horizontal(c))
+        r_rim = inputs.held_opening_radius if inputs.held_opening_radius > 0 else float(np.linalg.norm(_horizontal(g - c)))
+        x = radial
+        p = np.array([c[0], c[1], 0.0]) + r_rim * radial
+        p[2] = max(inputs.held_height - RIM_GRASP_DEPTH, MIN_GRASP_Z)
+    if x @ natural < 0:
+        x = -x
+    z = -_Z
+    r = np.column_stack([x, np.cross(z, x), z])
+    if variant.flip:
+        r = r @ rot(np.array([0.0, 0.0, 1.0]), math.pi)
+    if variant.tilt_rad:
+        u = r[:, 0] if variant.tilt_axis == "x" else r[:, 1]
+        outward = _unit(_horizontal(p), np.array([1.0, 0.0, 0.0]))
+        tilted = rot(u, variant.tilt_rad) @ r
+        if tilted[:, 2] @ outward < 0:
+            tilted = rot(u, -variant.tilt_rad) @ r
+        r = tilted
+    return Grasp(r, p)
+
+
+def carry(grasp: Grasp, q: np.ndarray, body_point: np.ndarray, target: np.ndarray) -> Pose:
+    """Tool pose that turns the held body by ``q`` and puts its rest point ``body_point`` at
+    ``target``: ``R = Q R_g``, ``p = target − Q (body_point − p_g)``."""
+    return pose_of(q @ grasp.r, np.asarray(target, float) - q @ (np.asarray(body_point, float) - grasp.p))
+
+
+def _grasp_phase(inputs: PrimitiveInputs, grasp: Grasp, lift: float) -> list[Waypoint]:
+    """Pre-grasp (back along the approach), descend, close, lift straight up by ``lift``."""
+    approach = grasp.r[:, 2]
+    eye = np.eye(3)
+    return [
+        Waypoint("pre_grasp", pose_of(grasp.r, grasp.p - PRE_GRASP * approach), "open"),
+        Waypoint("descend", pose_of(grasp.r, grasp.p), "open", linear=True),
+        Waypoint("close", pose_of(grasp.r, grasp.p), "close", dwell_s=CLOSE_DWELL_S),
+        Waypoint("lift", carry(grasp, eye, grasp.p, grasp.p + lift * _Z), linear=True),
+    ]
+
+
+def _lift_height(inputs: PrimitiveInputs) -> float:
+    return max(MIN_LIFT, inputs.target_height + CLEARANCE)
+
+
+def _functional(inputs: PrimitiveInputs) -> np.ndarray:
+    return np.asarray(inputs.grasp_point, float) + np.asarray(inputs.functional_offset, float)
+
+
+def _handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
+    """Horizontal unit direction from the grasp point toward the functional part."""
+    off = _horizontal(np.asarray(inputs.functional_offset, float))
+    return _unit(off, _horizontal(np.asarray(inputs.grasp_axis, float)) + np.array([1e-6, 0.0, 0.0]))
+
+
+def _directions(e: np.ndarray) -> list[np.ndarray]:
+    """Horizontal candidate directions at ``e``: toward the base, tangential ±, away."""
+    r = _unit(_horizontal(e), np.array([1.0, 0.0, 0.0]))
+    t = np.cross(_Z, r)
+    return [-r, t, -t, r]
+
+
+# --------------------------------------------------------------------------------------------
+# Primitives
+# --------------------------------------------------------------------------------------------
+
+
+def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the scooping tool, dip its head (pitched 35° down) into the target's contents,
+    sweep it along the handle direction across the middle of the opening while levelling it,
+    lift it level above the rim and hold 1 s."""
+    g = grasp_frame(inputs, variant)
+    lift = _lift_height(inputs)
+    f0 = _functional(inputs)
+    e = np.asarray(inputs.effect_point, float)
+    dh = _handle_direction(inputs)
+    n = np.cross(_Z, dh)
+    span = 0.4 * max(inputs.target_opening_radius, 0.03)
+    start, end = e - span * dh, e + span * dh
+    above = inputs.rim_height + 0.04
+    dip_z = e[2] + 0.01
+    down, half = rot(n, SCOOP_PITCH), rot(n, SCOOP_PITCH / 3)
+    eye = np.eye(3)
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", carry(g, eye, f0, np.array([start[0], start[1], lift + f0[2]]))),
+        Waypoint("over", carry(g, down, f0, np.array([start[0], start[1], above]))),
+        Waypoint("dip", carry(g, down, f0, np.array([start[0], start[1], dip_z])), linear=True, contact=True),
+        Waypoint("sweep", carry(g, half, f0, np.array([end[0], end[1], dip_z + 0.005])), linear=True, contact=True),
+        Waypoint("scoop_lift", carry(g, eye, f0, np.array([end[0], end[1], above + 0.02])), dwell_s=1.0, linear=True),
+    ]
+
+
+def _tilt_sequence(inputs: PrimitiveInputs, g: Grasp, body_point: np.ndarray, target: np.ndarray,
+                   w: np.ndarray, angle: float, name: str, dwell_s: float) -> list[Waypoint]:
+    """Turn the held body's up axis toward ``w`` by ``angle`` in three steps, keeping
+    ``body_point`` at ``target``; hold; turn back upright."""
+    u = np.cross(_Z, w)
+    steps = [angle * k / 3 for k in (1, 2, 3)]
+    out = [Waypoint(f"{name}_{round(math.degrees(a))}", carry(g, rot(u, a), body_point, target)) for a in steps[:-1]]
+    out.append(Waypoint(name, carry(g, rot(u, angle), body_point, target), dwell_s=dwell_s))
+    return out
+
+
+def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the container, carry its opening over the target, tilt it 110° so that its lip
+    (the rim point that goes lowest) stays 3 cm above the target's rim over the effect point;
+    hold 2 s; turn upright. ``variant.action`` picks the tilt direction (:func:`_directions`)."""
+    g = grasp_frame(inputs, variant)
+    lift = _lift_height(inputs)
+    f0 = _functional(inputs)
+    e = np.asarray(inputs.effect_point, float)
+    w = _directions(e)[variant.action % 4]
+    r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
+    lip0 = f0 + r_lip * w
+    lip_target = np.array([e[0], e[1], inputs.rim_height + 0.03])
+    over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", over),
+        *_tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0),
+        Waypoint("upright", over),
+    ]
+
+
+def dump(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the plate/pan, carry its contents centre over the target, flip it 135° keeping the
+    contents centre 8 cm above the target's top; hold 1.5 s; turn back upright."""
+    g = grasp_frame(inputs, variant)
+    lift = _lift_height(inputs)
+    f0 = _functional(inputs)
+    e = np.asarray(inputs.effect_point, float)
+    w = _directions(e)[variant.action % 4]
+    over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
+    target = np.array([e[0], e[1], inputs.target_height + 0.08])
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", over),
+        *_tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5),
+        Waypoint("upright", over),
+    ]
+
+
+def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the knife, roll it 90° about its handle so the edge faces down, pitch the blade
+    tip down (30°, or 45°/15° by ``variant.action``), bring the edge point under the blade
+    centre 3 cm over the target at the effect point, press it down to 10% of the target's
+    height (linear, 0.5 s hold), withdraw."""
+    g = grasp_frame(inputs, variant)
+    lift = _lift_height(inputs)
+    f0 = _functional(inputs)
+    e = np.asarray(inputs.effect_point, float)
+    dh = _handle_direction(inputs)
+    if inputs.edge_direction is not None:
+        ed = _unit(_horizontal(np.asarray(inputs.edge_direction, float)))
+    else:
+        off = _horizontal(np.asarray(inputs.functional_offset, float))
+        ed = _unit(off - (off @ dh) * dh, np.cross(_Z, dh))
+    hw = inputs.functional_half_width if inputs.functional_half_width > 0 else DEFAULT_BLADE_HALF_WIDTH
+    roll = rot(np.cross(ed, -_Z), math.pi / 2)
+    pitch = (CUT_PITCH, math.radians(45.0), math.radians(15.0))[variant.action % 3]
+    q = rot(np.cross(_Z, dh), pitch) @ roll
+    edge0 = f0 + hw * ed
+    above = np.array([e[0], e[1], inputs.target_height + 0.03])
+    press = np.array([e[0], e[1], CUT_DEPTH_FRACTION * inputs.target_height])
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))),
+        Waypoint("align", carry(g, q, edge0, above)),
+        Waypoint("press", carry(g, q, edge0, press), dwell_s=0.5, linear=True, contact=True),
+        Waypoint("withdraw", carry(g, q, edge0, above), linear=True),
+    ]
+
+
+def wipe(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the wiping tool, press its wiping surface onto the target's surface (4 mm into it)
+    at one side, stroke across the surface and out over the far rim, lift. Stroke direction:
+    tangential (``action`` 0/1: ±) or radial (2/3)."""
+    g = grasp_frame(inputs, variant)
+    lift = _lift_height(inputs)
+    f0 = _functional(inputs)
+    e = np.asarray(inputs.effect_point, float)
+    dirs = _directions(e)
+    w = (dirs[1], dirs[2], dirs[0], dirs[3])[variant.action % 4]
+    radius = max(inputs.target_opening_radius, 0.04)
+    eye = np.eye(3)
+    start, mid = e - 0.6 * radius * w, e + 0.6 * radius * w
+    off = e + (radius + 0.02) * w
+    z_s = e[2] - WIPE_PRESS
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", carry(g, eye, f0, np.array([start[0], start[1], f0[2] + lift]))),
+        Waypoint("over", carry(g, eye, f0, np.array([start[0], start[1], inputs.rim_height + 0.03]))),
+        Waypoint("press", carry(g, eye, f0, np.array([start[0], start[1], z_s])), linear=True, contact=True),
+        Waypoint("stroke", carry(g, eye, f0, np.array([mid[0], mid[1], z_s])), linear=True, contact=True),
+        Waypoint("stroke_off", carry(g, eye, f0, np.array([off[0], off[1], inputs.rim_height + 0.005])), linear=True, contact=True),
+        Waypoint("retreat", carry(g, eye, f0, np.array([off[0], off[1], inputs.rim_height + 0.06])), linear=True),
+    ]
+
+
+def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """Grasp the item, carry it over the container, lower it straight down until its bottom is
+    1 cm above the container's floor (or, if the fingers would not fit through the opening,
+    until the fingertips are 1 cm above the rim), release, retreat 10 cm up."""
+    g = grasp_frame(inputs, variant)
+    rim = inputs.rim_height
+    lift = max(MIN_LIFT, rim + CLEARANCE)
+    e = np.asarray(inputs.effect_point, float)
+    gp = g.p
+    bottom = e[2] + 0.01
+    if inputs.target_opening_radius < 0.07:
+        bottom = max(bottom, rim + 0.02 - gp[2])
+    eye = np.eye(3)
+    over = np.array([e[0], e[1], gp[2] + lift])
+    low = np.array([e[0], e[1], gp[2] + bottom])
+    return _grasp_phase(inputs, g, lift) + [
+        Waypoint("transport", carry(g, eye, gp, over)),
+        Waypoint("lower", carry(g, eye, gp, low), linear=True),
+        Waypoint("release", carry(g, eye, gp, low), "open", dwell_s=CLOSE_DWELL_S),
+        Waypoint("retreat", carry(g, eye, gp, low + PRE_GRASP * _Z), linear=True),
+    ]
+
+
+Primitive = Callable[[PrimitiveInputs, GraspVariant], list[Waypoint]]
+
+#: The primitive of each relation.
+PRIMITIVES: dict[Relation, Primitive] = {
+    Relation.SCOOP: scoop,
+    Relation.POUR: pour,
+    Relation.CUT: cut,
+    Relation.CONTAIN: contain,
+    Relation.WIPE: wipe,
+    Relation.DUMP: dump,
+}
+
+#: Number of relation-specific action alternatives.
+ACTION_VARIANTS: dict[Relation, int] = {
+    Relation.SCOOP: 1,
+    Relation.POUR: 4,
+    Relation.CUT: 3,
+    Relation.CONTAIN: 1,
+    Relation.WIPE: 4,
+    Relation.DUMP: 4,
+}
+
+
+def grasp_variants(inputs: PrimitiveInputs) -> tuple[GraspVariant, ...]:
+    """The variants the planner tries, in order: for each action alternative, vertical
+    approach first (unflipped, flipped), then outward tilts of 25° and 45° about tool x then y.
+    Far grasps (more than 0.45 m from the base axis) try the tilts first."""
+    tilts = [(0.0, "x"), (math.radians(25), "x"), (math.radians(25), "y"), (math.radians(45), "x"), (math.radians(45), "y")]
+    if float(np.hypot(*inputs.grasp_point[:2])) > 0.45:
+        tilts = tilts[1:] + tilts[:1]
+    out = []
+    for action in range(ACTION_VARIANTS[inputs.relation]):
+        for tilt, axis in tilts:
+            for flip in (False, True):
+                out.append(GraspVariant(flip=flip, tilt_rad=tilt, tilt_axis=axis, action=action))
+    return tuple(out)
+
+
+def waypoints(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
+    """The waypoints of ``inputs.relation``'s primitive for one variant."""
+    return PRIMITIVES[inputs.relation](inputs, variant)
+
+
+__all__ = [
+    "GraspVariant",
+    "PrimitiveInputs",
+    "Waypoint",
+    "PRIMITIVES",
+    "carry",
+    "grasp_frame",
+    "grasp_variants",
+    "held_and_target",
+    "waypoints",
+]
