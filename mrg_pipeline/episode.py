@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from mrg_pipeline import __version__
+from mrg_pipeline.methods import METHODS
 from mrg_pipeline.record import encode, foxglove, topics
 from mrg_pipeline.record.writer import EpisodeWriter
 from mrg_pipeline.scene.instantiate import instantiate
@@ -28,15 +29,14 @@ from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.robot_description import build_urdf
 from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World, pose_from_sapien
+from mrg_pipeline.methods.oracle import gt_graph
 from mrg_pipeline.stages.capture import capture
-from mrg_pipeline.types import Box, EpisodeInfo, GroundTruth, Graph, GraphEdge, GraphNode, Pose, Scene, StageEvent, TaskRequest
+from mrg_pipeline.stages.recognition import TASK_IOU
+from mrg_pipeline.types import Box, EpisodeInfo, Pose, StageEvent, TaskRequest
 
 STAGES: tuple[str, ...] = ("scene", "capture", "mrg", "recognition", "affordance", "motion", "execute", "outcome")
-METHODS: tuple[str, ...] = ("arnet", "dkg", "as", "oracle")
 WORLD_FRAME = "world"
 CAMERA_FRAME = "camera_color_optical_frame"
-#: IoU a predicted box needs with a pointed-at box for the task to count as recognised.
-TASK_IOU = 0.5
 NOT_AVAILABLE = "not implemented in mrg-pipeline {version} yet; nothing was run or faked"
 
 ProgressFn = Callable[[str, str, float], None]  # (stage, status, wall seconds)
@@ -79,20 +79,6 @@ def default_output(spec: SceneSpec, method: str) -> Path:
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
     root = Path(__file__).resolve().parents[1] / "episodes" / "runs" / spec.name
     return root / f"{spec.name}_{method}_s{spec.seed}_{stamp}.mcap"
-
-
-def gt_graph(scene: Scene, gt: GroundTruth) -> Graph:
-    """The GT MRG over the visible objects: one node per object, one edge per GT triplet."""
-    nodes, node_of = [], {}
-    for o in scene.objects:
-        if o.index in gt.boxes:
-            node_of[o.index] = len(nodes)
-            nodes.append(GraphNode(box=gt.boxes[o.index], score=1.0, object_index=o.index))
-    edges = [
-        GraphEdge(subject=node_of[t.subject], object=node_of[t.object], relation=t.relation, score=1.0, rank=k)
-        for k, t in enumerate(t for t in scene.triplets if t.subject in node_of and t.object in node_of)
-    ]
-    return Graph(nodes=tuple(nodes), edges=tuple(edges), method="gt")
 
 
 def _relative(parent: Pose, child: Pose) -> Pose:
@@ -194,7 +180,7 @@ def run_episode(
         rec(topics.CAMERA_COLOR, lambda: foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
         rec(topics.CAMERA_DEPTH, lambda: foxglove.depth_image(ts, CAMERA_FRAME, cap.depth), ts)
         rec(topics.SCENE, lambda: encode.scene_msg(scene, world.object_poses()), ts)
-        rec(topics.GT_MRG, lambda: encode.graph_msg(gt_graph(scene, gt)), ts)
+        rec(topics.GT_MRG, lambda: encode.graph_msg(gt_graph(gt)), ts)
         empty = Box(0.0, 0.0, -1.0, -1.0)
         request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, empty), gt.boxes.get(scene.task.object, empty))
         rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)

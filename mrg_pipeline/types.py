@@ -261,3 +261,16 @@ class Scene:
 if TYPE_CHECKING:  # pragma: no cover - imports for annotations only
     from mrg_pipeline.scene.library.model import ObjectModel
     from mrg_pipeline.scene.spec import SceneSpec
+
+
+@dataclass(frozen=True)
+class Recognition:
+    """Stage 4's result: whether the MRG holds the pointed-at task, and the edge that matched."""
+
+    recognised: bool
+    matched_edge: int | None = None  # index into Graph.edges
+    subject_box: Box | None = None  # the matched edge's predicted boxes (these drive the next stages)
+    object_box: Box | None = None
+    score: float = 0.0
+    iou_threshold: float = 0.5
+    message: str = ""

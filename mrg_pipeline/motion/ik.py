@@ -26,7 +26,11 @@ the posture error with a small weight (it only resolves the arm's remaining free
 singularities and keeps the elbow on the side of the nominal posture). ``d_k`` is the signed
 distance of arm geom ``k`` to the table plane, ``n_k`` the contact normal, ``J_k`` the point
 Jacobian: a geom within ``detection`` of the table may approach it by at most a fraction
-``γ`` of its remaining margin per step, so it never goes below ``d_min``. The step is
+``γ`` of its remaining margin per step, so it never goes below ``d_min`` (to first order;
+mink's limit divides the margin by ``dt``, so it is given the gain ``γ·dt``). The linear
+limit still lets a rotating geom drift down by second-order terms while the target pulls it
+into the table, so a step that brings the clearance below ``d_min / 2`` and lower than before
+is undone and the solve stops there (unconverged: the table blocks the target). The step is
 integrated, ``q ← q + Δq``, and the iteration stops when the pose error is within tolerance
 (default 1 mm and 0.5°), when it stalls (no improvement of the weighted error for
 ``stall_iterations``), or after ``max_iterations``. The QP solver is fixed (``daqp``) and every
@@ -84,7 +88,7 @@ class IKSettings:
     angle_tolerance_rad: float = float(np.radians(0.5))
     max_iterations: int = 300
     stall_iterations: int = 25  # stop when the weighted error has not dropped by 1e-9 in this many iterations
-    table_min_distance_m: float = 0.003  # no arm geom closer than this to the table top
+    table_min_distance_m: float = 0.002  # no arm geom closer than this to the table top
     table_detection_distance_m: float = 0.05
     collision_gain: float = 0.5
 
@@ -185,7 +189,9 @@ class IKSolver:
             mink.CollisionAvoidanceLimit(
                 self.model,
                 [(list(self._clearance_geoms), [self._table])],
-                gain=s.collision_gain,
+                # mink bounds the QP step by gain·(d − d_min)/dt; its variable is the step Δq
+                # itself, so the gain is scaled by dt to bound Δq by γ·(d − d_min).
+                gain=s.collision_gain * s.dt,
                 minimum_distance_from_collisions=s.table_min_distance_m,
                 collision_detection_distance=s.table_detection_distance_m,
             ),
@@ -219,6 +225,7 @@ class IKSolver:
         t_r = target.matrix()[:3, :3]
         best_cost, best_iter, iterations = np.inf, 0, 0
         pos_err, ang_err = self._errors(t_p, t_r)
+        clearance_prev = self._clearance()
         while not (pos_err <= s.position_tolerance_m and ang_err <= s.angle_tolerance_rad):
             if iterations >= s.max_iterations or iterations - best_iter >= s.stall_iterations:
                 break
@@ -226,8 +233,14 @@ class IKSolver:
                 v = mink.solve_ik(cfg, tasks, s.dt, QP_SOLVER, damping=s.damping, limits=self.limits)
             except mink.NoSolutionFound:
                 break
+            q_prev = cfg.q.copy()
             cfg.integrate_inplace(v, s.dt)
             iterations += 1
+            clearance = self._clearance()
+            if clearance < 0.5 * s.table_min_distance_m and clearance < clearance_prev:
+                cfg.update(q_prev)  # blocked by the table (second-order drift of the linear limit)
+                break
+            clearance_prev = clearance
             pos_err, ang_err = self._errors(t_p, t_r)
             cost = pos_err + s.orientation_cost * ang_err
             if cost < best_cost - 1e-9:

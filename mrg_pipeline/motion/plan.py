@@ -106,6 +106,26 @@ class _Attempt:
     error: str
 
 
+class _MemoSolver:
+    """``IKSolver.solve`` memoised on (target, warm start): variants share their grasp phase,
+    and a solve is a pure function of its inputs, so reusing a result changes nothing."""
+
+    def __init__(self, solver: IKSolver) -> None:
+        self.solver = solver
+        self.nominal_q = tuple(float(v) for v in solver.nominal_q)
+        self._cache: dict[tuple, IKResult] = {}
+
+    def forward(self, q: Sequence[float]) -> Pose:
+        return self.solver.forward(q)
+
+    def solve(self, target: Pose, q_init: Sequence[float] | None = None) -> IKResult:
+        q = self.nominal_q if q_init is None else tuple(float(v) for v in q_init)
+        key = (target.p, target.q, q)
+        if key not in self._cache:
+            self._cache[key] = self.solver.solve(target, q)
+        return self._cache[key]
+
+
 def _accept(r: IKResult, tol: PlanTolerance) -> bool:
     return r.position_error_m <= tol.position_m and r.angle_error_rad <= tol.angle_rad and r.clearance_m >= tol.clearance_m
 
@@ -123,7 +143,7 @@ def _planned(wp: Waypoint, r: IKResult, ok: bool) -> PlannedWaypoint:
     return PlannedWaypoint(wp, r.reached_pose, r.position_error_m, r.angle_error_rad, r.q, r.converged, r.clearance_m, ok)
 
 
-def _attempt(solver: IKSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance) -> _Attempt:
+def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance) -> _Attempt:
     q = start_q
     prev_pose = solver.forward(start_q)
     planned: list[PlannedWaypoint] = []
@@ -190,8 +210,9 @@ def plan(
     q0 = tuple(float(v) for v in start_q)
     tried = tuple(grasp_variants(inputs) if variants is None else variants)
     best: tuple[int, _Attempt, GraspVariant] | None = None
+    memo = _MemoSolver(solver)
     for k, variant in enumerate(tried):
-        attempt = _attempt(solver, waypoints(inputs, variant), q0, tolerance)
+        attempt = _attempt(memo, waypoints(inputs, variant), q0, tolerance)
         if not attempt.error:
             traj = time_parameterise(
                 q0, attempt.segments, GRIPPER_MAX_OPENING, solver.joint_names, solver.velocity_limits

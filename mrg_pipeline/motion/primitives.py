@@ -73,7 +73,9 @@ CLOSE_DWELL_S = 0.6
 
 SCOOP_PITCH = math.radians(35.0)
 POUR_ANGLE = math.radians(110.0)
-DUMP_ANGLE = math.radians(135.0)
+DUMP_ANGLE = math.radians(120.0)
+#: Height of the held contents centre over the target's top while flipped (m).
+DUMP_HEIGHT = 0.12
 CUT_PITCH = math.radians(30.0)
 #: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
 CUT_DEPTH_FRACTION = 0.1
@@ -141,7 +143,8 @@ class Waypoint:
 @dataclass(frozen=True)
 class GraspVariant:
     """A grasp alternative: gripper turned by π about its approach (``flip``), approach tilted
-    outward by ``tilt_rad`` about tool ``tilt_axis`` ('x' or 'y'), and a relation-specific
+    by ``tilt_rad`` about tool ``tilt_axis`` ('x' or 'y'), outward (away from the base) when
+    positive, inward when negative, and a relation-specific
     alternative ``action`` (pour/dump tilt direction, cut pitch, wipe stroke direction)."""
 
     flip: bool = False
@@ -226,7 +229,7 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
         u = r[:, 0] if variant.tilt_axis == "x" else r[:, 1]
         outward = _unit(_horizontal(p), np.array([1.0, 0.0, 0.0]))
         tilted = rot(u, variant.tilt_rad) @ r
-        if tilted[:, 2] @ outward < 0:
+        if (tilted[:, 2] @ outward - r[:, 2] @ outward) * variant.tilt_rad < 0:
             tilted = rot(u, -variant.tilt_rad) @ r
         r = tilted
     return Grasp(r, p)
@@ -265,10 +268,10 @@ def _handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
 
 
 def _directions(e: np.ndarray) -> list[np.ndarray]:
-    """Horizontal candidate directions at ``e``: toward the base, tangential ±, away."""
+    """Horizontal candidate directions at ``e``: tangential (±), toward the base, away."""
     r = _unit(_horizontal(e), np.array([1.0, 0.0, 0.0]))
     t = np.cross(_Z, r)
-    return [-r, t, -t, r]
+    return [t, -t, -r, r]
 
 
 # --------------------------------------------------------------------------------------------
@@ -333,15 +336,17 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
 
 
 def dump(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the plate/pan, carry its contents centre over the target, flip it 135° keeping the
-    contents centre 8 cm above the target's top; hold 1.5 s; turn back upright."""
+    """Grasp the plate/pan, carry its contents centre over the target, flip it 120° (its surface 30°
+    past vertical, so contents slide off) keeping the contents centre 12 cm above
+    the target's top; hold 1.5 s; turn back upright. (135° needs ≥ 16 cm and is often out of
+    the wrist's reach with a 10 cm handle offset.)"""
     g = grasp_frame(inputs, variant)
     lift = _lift_height(inputs)
     f0 = _functional(inputs)
     e = np.asarray(inputs.effect_point, float)
     w = _directions(e)[variant.action % 4]
     over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
-    target = np.array([e[0], e[1], inputs.target_height + 0.08])
+    target = np.array([e[0], e[1], inputs.target_height + DUMP_HEIGHT])
     return _grasp_phase(inputs, g, lift) + [
         Waypoint("transport", over),
         *_tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5),
@@ -388,7 +393,7 @@ def wipe(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     f0 = _functional(inputs)
     e = np.asarray(inputs.effect_point, float)
     dirs = _directions(e)
-    w = (dirs[1], dirs[2], dirs[0], dirs[3])[variant.action % 4]
+    w = dirs[variant.action % 4]
     radius = max(inputs.target_opening_radius, 0.04)
     eye = np.eye(3)
     start, mid = e - 0.6 * radius * w, e + 0.6 * radius * w
@@ -452,11 +457,13 @@ ACTION_VARIANTS: dict[Relation, int] = {
 
 def grasp_variants(inputs: PrimitiveInputs) -> tuple[GraspVariant, ...]:
     """The variants the planner tries, in order: for each action alternative, vertical
-    approach first (unflipped, flipped), then outward tilts of 25° and 45° about tool x then y.
-    Far grasps (more than 0.45 m from the base axis) try the tilts first."""
+    approach first (unflipped, flipped), then outward tilts of 25° and 45° about tool x then y
+    (pour and dump also inward tilts of 45°, which leave the wrist room for the turn). Far grasps (more than 0.45 m from the base axis) try the tilts first."""
     tilts = [(0.0, "x"), (math.radians(25), "x"), (math.radians(25), "y"), (math.radians(45), "x"), (math.radians(45), "y")]
     if float(np.hypot(*inputs.grasp_point[:2])) > 0.45:
         tilts = tilts[1:] + tilts[:1]
+    if inputs.relation in (Relation.POUR, Relation.DUMP):  # pre-tilt against the turn
+        tilts += [(-math.radians(45), "x"), (-math.radians(45), "y")]
     out = []
     for action in range(ACTION_VARIANTS[inputs.relation]):
         for tilt, axis in tilts:

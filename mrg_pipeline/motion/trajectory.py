@@ -37,11 +37,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Protocol, Sequence
 
 import numpy as np
 
-from mrg_pipeline.motion.ik import IKResult, IKSolver
+from mrg_pipeline.motion.ik import IKResult
 from mrg_pipeline.types import Pose
 
 #: Default acceleration limit of every arm joint (rad/s²); see the module docstring.
@@ -237,7 +237,13 @@ def interpolate_poses(a: Pose, b: Pose, step_m: float = CARTESIAN_STEP_M, step_r
     return out
 
 
-def solve_cartesian_path(solver: IKSolver, poses: Sequence[Pose], q_start: Sequence[float]) -> list[IKResult]:
+class PoseSolver(Protocol):
+    """Anything with :meth:`IKSolver.solve`'s signature."""
+
+    def solve(self, target: Pose, q_init: Sequence[float] | None = None) -> IKResult: ...
+
+
+def solve_cartesian_path(solver: PoseSolver, poses: Sequence[Pose], q_start: Sequence[float]) -> list[IKResult]:
     """IK of each pose in turn, each warm-started from the previous solution.
 
     Stops early (the returned list is shorter than ``poses``) after the first pose whose

@@ -1,0 +1,89 @@
+"""The replay's layout: 3-D scene, camera, MRG graphs, plots and logs (DESIGN §9).
+
+::
+
+    ┌──────────────── 3-D world ───────────────┬── camera | affordance | depth (tabs) ──┐
+    │ robot, objects, beads, grasp/effect,     │ colour + predicted boxes + MRG edges   │
+    │ waypoints, tool paths, camera frustum    ├──── predicted MRG ───┬──── GT MRG ─────┤
+    ├──── joints | gripper | IK | outcome ─────┼── stages | outcome | replay | plan ────┤
+    └──────────────────────────────────────────┴────────────────────────────────────────┘
+
+The 3-D view resolves everything into the ``world`` frame; the 2-D views into the pinhole's
+image-plane frame. The time panel starts on the ``stage`` timeline.
+"""
+
+from __future__ import annotations
+
+import rerun as rr
+import rerun.blueprint as rrb
+
+from mrg_pipeline.replay import entities as E
+from mrg_pipeline.replay.load import EpisodeContext
+
+DEFAULT_CAMERA_FRAME = "camera"
+
+
+def camera_frame(ctx: EpisodeContext | None) -> str:
+    """The camera frame of the episode's calibration (``camera`` without one)."""
+    if ctx is not None and ctx.calibration is not None and ctx.calibration.frame_id:
+        return str(ctx.calibration.frame_id)
+    return DEFAULT_CAMERA_FRAME
+
+
+def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
+    """The replay blueprint (the same for every episode but for the camera's frame name)."""
+    plane = E.image_plane_frame(camera_frame(ctx))
+    world = rrb.Spatial3DView(
+        name="3-D world",
+        origin="/",
+        contents=[f"+ {E.WORLD}/**", f"+ {E.ROBOT}/**", f"+ {E.TF}", "+ /tf_static", "+ /scene_poses/**",
+                  f"+ {E.CAMERA}", f"+ {E.COLOR}", f"+ {E.DEPTH}"],
+        spatial_information=rrb.SpatialInformation(target_frame=E.WORLD_FRAME,
+                                                   axes=rr.ViewCoordinates.RIGHT_HAND_Z_UP, show_axes=True),
+        line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
+    )
+    camera = rrb.Spatial2DView(
+        name="camera + MRG",
+        origin=E.CAMERA,
+        contents=[f"+ {E.COLOR}", f"+ {E.GT_BOXES}", f"+ {E.PRED_BOXES}", f"+ {E.PRED_EDGES}",
+                  f"+ {E.AFFORDANCE_POINTS}"],
+        spatial_information=rrb.SpatialInformation(target_frame=plane),
+    )
+    affordance = rrb.Spatial2DView(
+        name="affordance",
+        origin=E.CAMERA,
+        contents=[f"+ {E.COLOR}", f"+ {E.AFFORDANCE}/**"],
+        spatial_information=rrb.SpatialInformation(target_frame=plane),
+    )
+    depth = rrb.Spatial2DView(
+        name="depth",
+        origin=E.CAMERA,
+        contents=[f"+ {E.DEPTH}"],
+        spatial_information=rrb.SpatialInformation(target_frame=plane),
+    )
+    graphs = rrb.Horizontal(
+        rrb.GraphView(name="predicted MRG", origin=E.GRAPH_PRED),
+        rrb.GraphView(name="GT MRG", origin=E.GRAPH_GT),
+    )
+    plots = rrb.Tabs(
+        rrb.TimeSeriesView(name="joints", origin=E.PLOTS, contents=[f"+ {E.JOINTS}/**", f"+ {E.PLANNED_JOINTS}/**"]),
+        rrb.TimeSeriesView(name="gripper", origin=E.GRIPPER),
+        rrb.TimeSeriesView(name="IK residuals", origin=E.IK),
+        rrb.TimeSeriesView(name="outcome", origin=E.MEASUREMENTS),
+    )
+    logs = rrb.Tabs(
+        rrb.TextLogView(name="stages", origin=E.LOG_STAGES),
+        rrb.TextLogView(name="all logs", origin="/log"),
+        rrb.TextDocumentView(name="scene spec", origin="/scene/spec"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(world, plots, row_shares=[3, 1]),
+            rrb.Vertical(rrb.Tabs(camera, affordance, depth), graphs, logs, row_shares=[3, 2, 1.3]),
+            column_shares=[1.1, 1],
+        ),
+        rrb.TimePanel(timeline=E.TIMELINE_STAGE, state="expanded"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+        auto_views=False,
+    )

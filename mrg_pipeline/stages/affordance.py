@@ -1,0 +1,201 @@
+"""Stage 5, *affordance*: grasp point and axis, effect point, from part masks and depth.
+
+A method segments the crop of each of the two task boxes into affordance parts (an
+``AFFORDANCES`` index per pixel, 0 = background); this stage turns the two part masks into
+points, in the image and in the world, using only the recorded depth and camera pose:
+
+* **Lifting.** Pixel (u, v) with depth d (m) is the camera point
+  ``((u − cx)·d/fx, (v − cy)·d/fy, d)`` in the optical frame, mapped to the world by the
+  camera pose. Pixels without depth are dropped.
+* **Which object is grasped.** For scoop, pour, cut, wipe and dump the subject (the tool) is
+  grasped and the object is the target; for *contain* the item (the relation's object) is
+  grasped and carried into the container (the subject), DESIGN §7.
+* **Grasp region**: the grasped object's ``grasp`` pixels, else its ``wrap-grasp`` pixels,
+  else its whole mask (foods). The **grasp point** is the region's "middle", by one of
+  :data:`POINT_CHOICES`: ``centroid`` (the paper's midpoint: the region pixel nearest the
+  region's mean pixel), ``medoid`` (the region pixel minimising the summed distance to all
+  others) or ``peak`` (the maximum of the region's distance transform: the point deepest
+  inside it).
+* **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
+  vector of the centred points with the largest singular value), signed to point from the
+  grasp region toward the grasped object's functional part (or +x when there is none).
+* **Effect point**: the middle (same choice) of the target's region the relation acts on:
+  its ``contain`` region for containers (scoop, pour, contain, dump), its surface (``contain``
+  or ``support``) for wipe, the whole body for foods (cut).
+* **Observed geometry** for the motion primitives: each object's top height above the table
+  (99th percentile of its points' z), its horizontal radius about the effect point (90th
+  percentile), and the offset from the grasp point to the functional part's centroid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from mrg_pipeline.errors import MrgError
+from mrg_pipeline.types import AFFORDANCES, Box, Capture, Relation
+
+POINT_CHOICES = ("centroid", "medoid", "peak")
+
+#: The affordance that does the work, per relation, on the grasped object.
+FUNCTIONAL_PART = {
+    Relation.SCOOP: ("scoop",),
+    Relation.POUR: ("pour", "contain"),
+    Relation.CUT: ("cut",),
+    Relation.CONTAIN: (),
+    Relation.WIPE: ("wipe",),
+    Relation.DUMP: ("contain", "support"),
+}
+#: The target's affordance regions the effect point is taken from, in order of preference.
+EFFECT_PART = {
+    Relation.SCOOP: ("contain",),
+    Relation.POUR: ("contain",),
+    Relation.CUT: ("support",),
+    Relation.CONTAIN: ("contain",),
+    Relation.WIPE: ("contain", "support"),
+    Relation.DUMP: ("contain", "support"),
+}
+
+
+class AffordanceError(MrgError):
+    """The masks hold no usable region (e.g. nothing segmented, or no depth under it)."""
+
+
+@dataclass(frozen=True)
+class PartMask:
+    """A crop's affordance segmentation: ``labels[v, u]`` indexes AFFORDANCES for the pixel
+    ``(box.x0 + u, box.y0 + v)``; 0 is background."""
+
+    box: Box
+    labels: np.ndarray  # (h, w) uint8
+
+
+@dataclass(frozen=True)
+class AffordancePoints:
+    """Stage 5's result, in the image and in the world frame (metres)."""
+
+    relation: Relation
+    grasped: str  # "subject" or "object"
+    grasp_px: tuple[float, float]
+    grasp_point: tuple[float, float, float]
+    grasp_axis: tuple[float, float, float]  # unit
+    effect_px: tuple[float, float]
+    effect_point: tuple[float, float, float]
+    effect_part: str
+    grasped_top_z: float
+    target_top_z: float
+    target_radius: float
+    functional_offset: tuple[float, float, float]  # grasp point → functional part centroid
+    point_choice: str
+    subject_mask: PartMask
+    object_mask: PartMask
+
+
+def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
+    """World points of pixels (u, v) with valid depth, and the boolean of which were valid."""
+    d = capture.depth[vs.astype(int), us.astype(int)].astype(float)
+    ok = d > 0
+    k = capture.intrinsics
+    cam = np.column_stack([(us[ok] - k.cx) * d[ok] / k.fx, (vs[ok] - k.cy) * d[ok] / k.fy, d[ok], np.ones(int(ok.sum()))])
+    return (cam @ capture.camera_pose.matrix().T)[:, :3], ok
+
+
+def region_point(region: np.ndarray, choice: str) -> tuple[int, int]:
+    """The (row, col) "middle" of a boolean region by ``choice`` (see the module docstring)."""
+    rows, cols = np.nonzero(region)
+    if rows.size == 0:
+        raise AffordanceError("empty affordance region")
+    if choice == "centroid":
+        k = int(np.argmin((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
+    elif choice == "medoid":
+        pts = np.column_stack([rows, cols]).astype(float)
+        if len(pts) > 1500:  # subsample candidates and references for large regions (exact enough)
+            idx = np.linspace(0, len(pts) - 1, 1500).astype(int)
+            cand = pts[idx]
+        else:
+            idx, cand = np.arange(len(pts)), pts
+        ref = pts[np.linspace(0, len(pts) - 1, min(len(pts), 1500)).astype(int)]
+        cost = np.sqrt(((cand[:, None, :] - ref[None, :, :]) ** 2).sum(-1)).sum(1)
+        k = int(idx[int(np.argmin(cost))])
+    elif choice == "peak":
+        dist = cv2.distanceTransform(np.pad(region, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+        r, c = np.unravel_index(int(np.argmax(dist)), dist.shape)
+        return int(r), int(c)
+    else:
+        raise AffordanceError(f"unknown point choice {choice!r} (known: {', '.join(POINT_CHOICES)})")
+    return int(rows[k]), int(cols[k])
+
+
+def _region(mask: PartMask, names: tuple[str, ...]) -> tuple[np.ndarray, str]:
+    for name in names:
+        region = mask.labels == AFFORDANCES.index(name)
+        if region.any():
+            return region, name
+    return mask.labels > 0, "body"
+
+
+def _points(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndarray:
+    v, u = np.nonzero(region)
+    pts, _ = lift_pixels(u + mask.box.x0, v + mask.box.y0, capture)
+    return pts
+
+
+def _middle(mask: PartMask, region: np.ndarray, capture: Capture, choice: str) -> tuple[tuple[float, float], np.ndarray]:
+    """Image and world coordinates of a region's middle; falls back to the nearest pixel with depth."""
+    r, c = region_point(region, choice)
+    v_all, u_all = np.nonzero(region & (capture.depth[int(mask.box.y0):int(mask.box.y1) + 1, int(mask.box.x0):int(mask.box.x1) + 1] > 0))
+    if v_all.size == 0:
+        raise AffordanceError("no depth reading under the affordance region")
+    k = int(np.argmin((v_all - r) ** 2 + (u_all - c) ** 2))
+    u, v = float(u_all[k] + mask.box.x0), float(v_all[k] + mask.box.y0)
+    pts, _ = lift_pixels(np.array([u]), np.array([v]), capture)
+    return (u, v), pts[0]
+
+
+def affordance_points(
+    relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
+) -> AffordancePoints:
+    """Grasp point/axis and effect point for ``subject —relation→ obj`` (module docstring)."""
+    grasped_name = "object" if relation is Relation.CONTAIN else "subject"
+    grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
+    g_region, _ = _region(grasped, ("grasp", "wrap-grasp"))
+    grasp_px, grasp_pt = _middle(grasped, g_region, capture, choice)
+    g_pts = _points(grasped, g_region, capture)
+    all_pts = _points(grasped, grasped.labels > 0, capture)
+    f_names = FUNCTIONAL_PART[relation]
+    f_region = np.zeros_like(g_region)
+    for name in f_names:
+        f_region |= grasped.labels == AFFORDANCES.index(name)
+    f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
+    if len(g_pts) >= 3:
+        centred = g_pts - g_pts.mean(axis=0)
+        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    else:
+        axis = np.array([1.0, 0.0, 0.0])
+    toward = (f_pts.mean(axis=0) if len(f_pts) else all_pts.mean(axis=0)) - grasp_pt
+    if np.dot(axis, toward) < 0 or (not len(f_pts) and axis[0] < 0):
+        axis = -axis
+    offset = (f_pts.mean(axis=0) - grasp_pt) if len(f_pts) else np.zeros(3)
+    e_region, e_name = _region(target, EFFECT_PART[relation])
+    effect_px, effect_pt = _middle(target, e_region, capture, choice)
+    t_pts = _points(target, target.labels > 0, capture)
+    radius = float(np.percentile(np.linalg.norm(t_pts[:, :2] - effect_pt[:2], axis=1), 90)) if len(t_pts) else 0.0
+    return AffordancePoints(
+        relation=relation,
+        grasped=grasped_name,
+        grasp_px=grasp_px,
+        grasp_point=tuple(float(x) for x in grasp_pt),
+        grasp_axis=tuple(float(x) for x in axis / np.linalg.norm(axis)),
+        effect_px=effect_px,
+        effect_point=tuple(float(x) for x in effect_pt),
+        effect_part=e_name,
+        grasped_top_z=float(np.percentile(all_pts[:, 2], 99)) if len(all_pts) else float(grasp_pt[2]),
+        target_top_z=float(np.percentile(t_pts[:, 2], 99)) if len(t_pts) else float(effect_pt[2]),
+        target_radius=radius,
+        functional_offset=tuple(float(x) for x in offset),
+        point_choice=choice,
+        subject_mask=subject,
+        object_mask=obj,
+    )  # type: ignore[arg-type]
