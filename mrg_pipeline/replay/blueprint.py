@@ -9,7 +9,8 @@
     └──────────────────────────────────────────┴────────────────────────────────────────┘
 
 The 3-D view resolves everything into the ``world`` frame; the 2-D views into the pinhole's
-image-plane frame. The time panel starts on the ``stage`` timeline.
+image-plane frame. The time panel starts on the ``sim_time`` timeline; the ``stage`` timeline
+steps through the pipeline's products (perception all happens at the capture's sim time).
 """
 
 from __future__ import annotations
@@ -30,6 +31,17 @@ def camera_frame(ctx: EpisodeContext | None) -> str:
     return DEFAULT_CAMERA_FRAME
 
 
+def eye_of(ctx: EpisodeContext | None) -> rrb.EyeControls3D | None:
+    """An orbit eye above and beside the table, looking at the objects (None without a scene)."""
+    if ctx is None or ctx.scene is None or not ctx.scene.objects:
+        return None
+    xs = [o.pose.position.x for o in ctx.scene.objects]
+    ys = [o.pose.position.y for o in ctx.scene.objects]
+    target = (0.75 * sum(xs) / len(xs), sum(ys) / len(ys), 0.08)
+    position = (target[0] + 0.45, target[1] - 0.95, target[2] + 0.7)
+    return rrb.EyeControls3D(position=position, look_target=target, eye_up=(0.0, 0.0, 1.0))
+
+
 def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
     """The replay blueprint (the same for every episode but for the camera's frame name)."""
     plane = E.image_plane_frame(camera_frame(ctx))
@@ -39,8 +51,9 @@ def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
         contents=[f"+ {E.WORLD}/**", f"+ {E.ROBOT}/**", f"+ {E.TF}", "+ /tf_static", "+ /scene_poses/**",
                   f"+ {E.CAMERA}", f"+ {E.COLOR}", f"+ {E.DEPTH}"],
         spatial_information=rrb.SpatialInformation(target_frame=E.WORLD_FRAME,
-                                                   axes=rr.ViewCoordinates.RIGHT_HAND_Z_UP, show_axes=True),
+                                                   axes=rr.ViewCoordinates.RIGHT_HAND_Z_UP, show_axes=False),
         line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
+        eye_controls=eye_of(ctx),
     )
     camera = rrb.Spatial2DView(
         name="camera + MRG",
@@ -82,7 +95,7 @@ def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
             rrb.Vertical(rrb.Tabs(camera, affordance, depth), graphs, logs, row_shares=[3, 2, 1.3]),
             column_shares=[1.1, 1],
         ),
-        rrb.TimePanel(timeline=E.TIMELINE_STAGE, state="expanded"),
+        rrb.TimePanel(timeline=E.TIMELINE_SIM, state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         auto_views=False,

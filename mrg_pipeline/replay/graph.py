@@ -20,6 +20,8 @@ EDGE_COLOR = (80, 160, 255, 255)
 WEAK_EDGE_COLOR = (150, 150, 150, 255)
 NODE_COLOR = (230, 230, 230, 255)
 GT_COLOR = (60, 200, 90, 255)
+#: Graph-view positions are image pixels times this (spreads the nodes against their labels).
+POSITION_SCALE = 2.5
 #: At most this many edges of a predicted graph are drawn (the best-ranked; the task edge always).
 MAX_EDGES = 12
 
@@ -112,7 +114,8 @@ def graph_layout(graph: mrg_pb2.Graph, labels: list[str], task_edge: int | None,
     for i, node in enumerate(graph.nodes):
         out.node_ids.append(f"n{i}")
         out.labels.append(labels[i])
-        out.positions.append(box_centre(node.box))
+        cx, cy = box_centre(node.box)
+        out.positions.append((cx * POSITION_SCALE, cy * POSITION_SCALE))
         out.colors.append(node_color)
         out.radii.append(12.0)
     per_pair: dict[tuple[int, int], int] = {}
@@ -123,13 +126,13 @@ def graph_layout(graph: mrg_pb2.Graph, labels: list[str], task_edge: int | None,
         pair = (min(edge.subject, edge.object), max(edge.subject, edge.object))
         slot = per_pair.get(pair, 0)
         per_pair[pair] = slot + 1
-        d = b - a
+        lo = np.array(box_centre(graph.nodes[pair[0]].box))
+        hi = np.array(box_centre(graph.nodes[pair[1]].box))
+        d = hi - lo  # the pair's canonical direction: parallel edges of a pair spread to both sides
         length = float(np.linalg.norm(d))
         normal = np.array([-d[1], d[0]]) / length if length > 1e-9 else np.array([0.0, 1.0])
-        if edge.subject > edge.object:
-            normal = -normal
-        offset = 25.0 * (slot + 1) * (1 if slot % 2 == 0 else -1)
-        mid = (a + b) / 2.0 + normal * offset
+        offset = 30.0 * (slot // 2 + 1) * (1 if slot % 2 == 0 else -1)
+        mid = ((a + b) / 2.0 + normal * offset) * POSITION_SCALE
         is_task = k == task_edge
         above = graph.threshold <= 0 or edge.score >= graph.threshold
         rel = f"e{k}"

@@ -19,9 +19,14 @@ points, in the image and in the world, using only the recorded depth and camera 
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value), signed to point from the
   grasp region toward the grasped object's functional part (or +x when there is none).
-* **Effect point**: the middle (same choice) of the target's region the relation acts on:
-  its ``contain`` region for containers (scoop, pour, contain, dump), its surface (``contain``
-  or ``support``) for wipe, the whole body for foods (cut).
+* **Effect point**: the middle of the target's region the relation acts on: its ``contain``
+  region (with its ``pour`` rim) for containers (scoop, pour, contain, dump), its surface
+  (``contain`` or ``support``) for wipe, the whole body for foods (cut). Unlike the grasp
+  point it is taken in 3-D: x, y = the centre of the region's points' horizontal bounding box,
+  z = the target's top. Seen at 40° from above, the visible part of a container's interior is
+  mostly its far wall, so the 2-D middle of the region lifts to a point a few centimetres
+  behind the opening's centre (6 cm on kitchen-demo's bowl); the rim's horizontal extent is
+  seen almost whole and centres on the opening. ``effect_px`` is that point projected back.
 * **Observed geometry** for the motion primitives: each object's top height above the table
   (99th percentile of its points' z), its horizontal radius about the effect point (90th
   percentile), and the offset from the grasp point to the functional part's centroid.
@@ -50,12 +55,12 @@ FUNCTIONAL_PART = {
 }
 #: The target's affordance regions the effect point is taken from, in order of preference.
 EFFECT_PART = {
-    Relation.SCOOP: ("contain",),
-    Relation.POUR: ("contain",),
+    Relation.SCOOP: ("contain", "pour"),
+    Relation.POUR: ("contain", "pour"),
     Relation.CUT: ("support",),
-    Relation.CONTAIN: ("contain",),
+    Relation.CONTAIN: ("contain", "pour"),
     Relation.WIPE: ("contain", "support"),
-    Relation.DUMP: ("contain", "support"),
+    Relation.DUMP: ("contain", "pour", "support"),
 }
 
 
@@ -129,11 +134,27 @@ def region_point(region: np.ndarray, choice: str) -> tuple[int, int]:
 
 
 def _region(mask: PartMask, names: tuple[str, ...]) -> tuple[np.ndarray, str]:
+    """The first of ``names`` present in the mask, or the whole object ("body")."""
     for name in names:
         region = mask.labels == AFFORDANCES.index(name)
         if region.any():
             return region, name
     return mask.labels > 0, "body"
+
+
+def _union(mask: PartMask, names: tuple[str, ...]) -> tuple[np.ndarray, str]:
+    """The union of the regions of ``names`` present (labelled by the first present)."""
+    present = [n for n in names if np.any(mask.labels == AFFORDANCES.index(n))]
+    if not present:
+        return mask.labels > 0, "body"
+    return np.isin(mask.labels, [AFFORDANCES.index(n) for n in present]), present[0]
+
+
+def project(point: np.ndarray, capture: Capture) -> tuple[float, float]:
+    """The pixel (u, v) of a world point."""
+    cam = np.linalg.inv(capture.camera_pose.matrix()) @ np.append(point, 1.0)
+    k = capture.intrinsics
+    return float(k.fx * cam[0] / cam[2] + k.cx), float(k.fy * cam[1] / cam[2] + k.cy)
 
 
 def _points(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndarray:
@@ -178,9 +199,14 @@ def affordance_points(
     if np.dot(axis, toward) < 0 or (not len(f_pts) and axis[0] < 0):
         axis = -axis
     offset = (f_pts.mean(axis=0) - grasp_pt) if len(f_pts) else np.zeros(3)
-    e_region, e_name = _region(target, EFFECT_PART[relation])
-    effect_px, effect_pt = _middle(target, e_region, capture, choice)
+    e_region, e_name = _union(target, EFFECT_PART[relation])
+    e_pts = _points(target, e_region, capture)
     t_pts = _points(target, target.labels > 0, capture)
+    if len(e_pts) == 0:
+        raise AffordanceError("no depth reading under the target's effect region")
+    top = float(np.percentile(t_pts[:, 2], 99))
+    effect_pt = np.array([*(e_pts[:, :2].min(axis=0) + e_pts[:, :2].max(axis=0)) / 2, top])
+    effect_px = project(effect_pt, capture)
     radius = float(np.percentile(np.linalg.norm(t_pts[:, :2] - effect_pt[:2], axis=1), 90)) if len(t_pts) else 0.0
     return AffordancePoints(
         relation=relation,
@@ -192,7 +218,7 @@ def affordance_points(
         effect_point=tuple(float(x) for x in effect_pt),
         effect_part=e_name,
         grasped_top_z=float(np.percentile(all_pts[:, 2], 99)) if len(all_pts) else float(grasp_pt[2]),
-        target_top_z=float(np.percentile(t_pts[:, 2], 99)) if len(t_pts) else float(effect_pt[2]),
+        target_top_z=top,
         target_radius=radius,
         functional_offset=tuple(float(x) for x in offset),
         point_choice=choice,

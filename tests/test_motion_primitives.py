@@ -1,0 +1,197 @@
+"""Motion primitives and the planner: every relation plans in the workspace within the
+residual and table limits; unreachable tasks are reported, not raised."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrg_pipeline.motion.ik import IKSolver
+from mrg_pipeline.motion.plan import MotionPlan, plan
+from mrg_pipeline.motion.primitives import (
+    GraspVariant,
+    PrimitiveInputs,
+    carry,
+    grasp_frame,
+    held_and_target,
+    rot,
+    waypoints,
+)
+from mrg_pipeline.types import Relation
+
+SUBJECT = (0.35, -0.15)
+OBJECT = (0.40, 0.15)
+
+#: Plausible observations for each relation: subject near (0.35, −0.15), object near (0.40, 0.15).
+CASES: dict[Relation, PrimitiveInputs] = {
+    # spoon lying along +x, handle grasped 3 cm behind its centre, head 8 cm ahead; bowl with beads
+    Relation.SCOOP: PrimitiveInputs(
+        Relation.SCOOP, (SUBJECT[0] - 0.03, SUBJECT[1], 0.012), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.012),
+        held_height=0.02, target_height=0.06, target_opening_radius=0.07, functional_offset=(0.08, 0.0, -0.002),
+    ),
+    # cup (r 3.5 cm, 9 cm tall) seen on its +x wall (vertical wrap-grasp axis) → rim grasp; bowl
+    Relation.POUR: PrimitiveInputs(
+        Relation.POUR, (SUBJECT[0] + 0.035, SUBJECT[1], 0.05), (0.0, 0.0, 1.0), (OBJECT[0], OBJECT[1], 0.01),
+        held_height=0.09, target_height=0.06, target_opening_radius=0.07, functional_offset=(-0.035, 0.0, 0.04),
+        held_center=(SUBJECT[0], SUBJECT[1], 0.0), held_opening_radius=0.035,
+    ),
+    # knife along +x, blade centre 11 cm ahead and toward its edge (−y); apple 7 cm tall
+    Relation.CUT: PrimitiveInputs(
+        Relation.CUT, (SUBJECT[0] - 0.05, SUBJECT[1], 0.02), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.07),
+        held_height=0.02, target_height=0.07, functional_offset=(0.11, -0.012, -0.015), functional_half_width=0.016,
+    ),
+    # contain: the held body is the item (an apple at the subject's place), the target the bowl
+    Relation.CONTAIN: PrimitiveInputs(
+        Relation.CONTAIN, (SUBJECT[0], SUBJECT[1], 0.07), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.01),
+        held_height=0.07, target_height=0.07, target_opening_radius=0.08,
+    ),
+    # brush: handle grasped, bristles 5 cm ahead and 3 cm below; plate (r 10 cm, surface 1.2 cm)
+    Relation.WIPE: PrimitiveInputs(
+        Relation.WIPE, (SUBJECT[0], SUBJECT[1], 0.03), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.012),
+        held_height=0.03, target_height=0.02, target_opening_radius=0.10, functional_offset=(0.05, 0.0, -0.03),
+    ),
+    # pan held by its handle along +x, contents centre 10 cm ahead; bowl
+    Relation.DUMP: PrimitiveInputs(
+        Relation.DUMP, (SUBJECT[0] - 0.10, SUBJECT[1], 0.04), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.01),
+        held_height=0.05, target_height=0.07, target_opening_radius=0.08, functional_offset=(0.10, 0.0, -0.03),
+    ),
+}
+
+
+@pytest.fixture(scope="module")
+def solver() -> IKSolver:
+    return IKSolver()
+
+
+@pytest.fixture(scope="module")
+def plans(solver: IKSolver) -> dict[Relation, MotionPlan]:
+    return {rel: plan(inputs, solver=solver) for rel, inputs in CASES.items()}
+
+
+@pytest.mark.parametrize("relation", list(Relation), ids=lambda r: r.label)
+def test_plans_reachable_within_residuals(plans: dict[Relation, MotionPlan], relation: Relation) -> None:
+    p = plans[relation]
+    assert p.reachable, p.error
+    assert p.error == "" and p.primitive == relation.label and p.trajectory is not None
+    names = [w.name for w in p.waypoints]
+    assert names[:4] == ["pre_grasp", "descend", "close", "lift"]
+    assert len(names) == len(waypoints(CASES[relation], GraspVariant()))
+    for w in p.waypoints:
+        assert w.accepted and w.position_error_m <= 0.005 and w.angle_error_rad <= math.radians(3.0), w.name
+
+
+@pytest.mark.parametrize("relation", list(Relation), ids=lambda r: r.label)
+def test_tool_path_above_table(plans: dict[Relation, MotionPlan], solver: IKSolver, relation: Relation) -> None:
+    traj = plans[relation].trajectory
+    assert traj is not None
+    for q in traj.positions[::10]:
+        assert solver.forward(q).p[2] >= 0.01
+        assert solver.clearance(q) >= 0.001
+    for w in plans[relation].waypoints:
+        if not w.waypoint.contact:
+            assert w.reached_pose.p[2] >= 0.01, w.name
+
+
+@pytest.mark.parametrize("relation", list(Relation), ids=lambda r: r.label)
+def test_trajectory_within_limits_and_through_waypoints(plans: dict[Relation, MotionPlan], solver: IKSolver, relation: Relation) -> None:
+    p = plans[relation]
+    traj = p.trajectory
+    assert traj is not None and traj.joint_names == solver.joint_names
+    assert np.all(np.abs(traj.velocities) <= solver.velocity_limits + 1e-9)
+    assert np.array_equal(traj.positions[0], np.asarray(p.start_q))
+    assert np.array_equal(traj.positions[-1], np.asarray(p.waypoints[-1].q))
+    # gripper: open until the close waypoint, then closed (contain: opened again at release)
+    assert traj.gripper[0] == pytest.approx(0.096)
+    assert traj.gripper.min() == 0.0
+    assert (traj.gripper[-1] == pytest.approx(0.096)) == (relation is Relation.CONTAIN)
+
+
+def test_plan_is_deterministic(solver: IKSolver) -> None:
+    a = plan(CASES[Relation.CUT], solver=solver)
+    b = plan(CASES[Relation.CUT], solver=IKSolver())
+    assert a.trajectory is not None and b.trajectory is not None
+    assert np.max(np.abs(a.trajectory.positions - b.trajectory.positions)) <= 1e-12
+    assert a.variant == b.variant
+
+
+def test_unreachable_reported_not_raised(solver: IKSolver) -> None:
+    far = PrimitiveInputs(
+        Relation.SCOOP, (1.2, 0.0, 0.012), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.01),
+        held_height=0.02, target_height=0.06, target_opening_radius=0.07, functional_offset=(0.08, 0.0, 0.0),
+    )
+    p = plan(far, solver=solver)
+    assert not p.reachable and p.trajectory is None
+    assert "waypoint 'pre_grasp'" in p.error and "mm" in p.error
+    assert not p.waypoints[-1].accepted and p.waypoints[-1].position_error_m > 0.005
+
+
+def test_target_below_table_is_unreachable(solver: IKSolver) -> None:
+    sunk = PrimitiveInputs(
+        Relation.CUT, (0.30, -0.15, 0.02), (1.0, 0.0, 0.0), (0.40, 0.15, -0.2),
+        held_height=0.02, target_height=-0.2, functional_offset=(0.11, -0.012, -0.015),
+    )
+    p = plan(sunk, solver=solver)
+    assert not p.reachable and "unreachable" in p.error
+
+
+def test_top_down_grasp_closes_across_the_axis() -> None:
+    inputs = CASES[Relation.SCOOP]
+    g = grasp_frame(inputs)
+    assert np.allclose(g.r[:, 2], (0, 0, -1))
+    assert abs(g.r[:, 0] @ np.asarray(inputs.grasp_axis)) < 1e-12  # fingers close across the handle
+    assert g.p[2] == pytest.approx(max(inputs.grasp_point[2] - 0.005, 0.013))
+    assert np.allclose(g.r.T @ g.r, np.eye(3)) and np.linalg.det(g.r) == pytest.approx(1.0)
+
+
+def test_rim_grasp_for_containers() -> None:
+    inputs = CASES[Relation.POUR]
+    g = grasp_frame(inputs)
+    centre = np.asarray(inputs.held_center)
+    radial = (g.p - centre)[:2]
+    assert np.linalg.norm(radial) == pytest.approx(inputs.held_opening_radius)
+    assert abs(g.r[:2, 0] @ radial) == pytest.approx(np.linalg.norm(radial))  # closing across the wall
+    assert g.p[2] == pytest.approx(inputs.held_height - 0.015)
+
+
+def test_carry_moves_body_point_rigidly() -> None:
+    g = grasp_frame(CASES[Relation.POUR])
+    q = rot(np.array([0.0, 1.0, 0.0]), 1.9)
+    b0, target = np.array([0.3, -0.1, 0.09]), np.array([0.4, 0.15, 0.09])
+    pose = carry(g, q, b0, target)
+    m = pose.matrix()
+    moved = m[:3, 3] + m[:3, :3] @ g.r.T @ (b0 - g.p)  # rigid in the hand
+    assert np.allclose(moved, target, atol=1e-12)
+
+
+def test_pour_lip_over_target() -> None:
+    inputs = CASES[Relation.POUR]
+    wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+    tilt = wps["tilt"].tool_pose.matrix()
+    g = grasp_frame(inputs)
+    opening = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+    up = tilt[:3, :3] @ g.r.T @ np.array([0.0, 0.0, 1.0])  # the cup's axis after the tilt
+    assert math.degrees(math.acos(up[2])) == pytest.approx(110.0)
+    centre = tilt[:3, 3] + tilt[:3, :3] @ g.r.T @ (opening - g.p)
+    assert np.hypot(*(centre[:2] - np.asarray(OBJECT))) < inputs.target_opening_radius
+
+
+def test_held_and_target() -> None:
+    assert held_and_target(Relation.CONTAIN) == ("object", "subject")
+    assert held_and_target(Relation.POUR) == ("subject", "object")
+
+
+def test_cut_edge_down_and_pressed_deep_enough() -> None:
+    inputs = CASES[Relation.CUT]
+    g = grasp_frame(inputs)
+    wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+    m = wps["press"].tool_pose.matrix()
+    to_world = m[:3, :3] @ g.r.T  # the knife's rotation from rest
+    edge_dir = np.array([0.0, -1.0, 0.0])  # across the handle, toward the blade centre's side
+    assert np.allclose(to_world @ edge_dir, (0.0, 0.0, -1.0), atol=1e-9)
+    edge0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset) + inputs.functional_half_width * edge_dir
+    edge = m[:3, 3] + to_world @ (edge0 - g.p)
+    assert edge[2] <= 0.2 * inputs.target_height
+    assert np.allclose(edge[:2], OBJECT, atol=1e-9)
+    assert wps["press"].contact and wps["press"].linear
