@@ -1,0 +1,1 @@
+"""Stage 8, *outcome*: each relation's success predicate, measured and then decided."""
