@@ -246,6 +246,7 @@ class SceneObject:
     model: "ObjectModel"
     pose: Pose  # placement before settling (world frame; z = 0 is the table top)
     beads: int = 0
+    crumbs: int = 0
 
 
 @dataclass(frozen=True)

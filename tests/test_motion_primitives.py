@@ -24,16 +24,18 @@ from mrg_pipeline.types import Relation
 SUBJECT = (0.35, -0.15)
 OBJECT = (0.40, 0.15)
 
-#: Plausible observations for each relation: subject near (0.35, −0.15), object near (0.40, 0.15).
+#: Plausible observations for each relation: subject near (0.35, −0.15), object near (0.40, 0.15);
+#: effect points at the target's top, as the affordance stage reports them.
 CASES: dict[Relation, PrimitiveInputs] = {
     # spoon lying along +x, handle grasped 3 cm behind its centre, head 8 cm ahead; bowl with beads
     Relation.SCOOP: PrimitiveInputs(
-        Relation.SCOOP, (SUBJECT[0] - 0.03, SUBJECT[1], 0.012), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.012),
-        held_height=0.02, target_height=0.06, target_opening_radius=0.07, functional_offset=(0.08, 0.0, -0.002),
+        Relation.SCOOP, (SUBJECT[0] - 0.03, SUBJECT[1], 0.012), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.06),
+        held_height=0.02, target_height=0.06, target_floor_height=0.008, target_opening_radius=0.07,
+        functional_offset=(0.08, 0.0, -0.002),
     ),
     # cup (r 3.5 cm, 9 cm tall) seen on its +x wall (vertical wrap-grasp axis) → rim grasp; bowl
     Relation.POUR: PrimitiveInputs(
-        Relation.POUR, (SUBJECT[0] + 0.035, SUBJECT[1], 0.05), (0.0, 0.0, 1.0), (OBJECT[0], OBJECT[1], 0.01),
+        Relation.POUR, (SUBJECT[0] + 0.035, SUBJECT[1], 0.05), (0.0, 0.0, 1.0), (OBJECT[0], OBJECT[1], 0.06),
         held_height=0.09, target_height=0.06, target_opening_radius=0.07, functional_offset=(-0.035, 0.0, 0.04),
         held_center=(SUBJECT[0], SUBJECT[1], 0.0), held_opening_radius=0.035,
     ),
@@ -44,17 +46,17 @@ CASES: dict[Relation, PrimitiveInputs] = {
     ),
     # contain: the held body is the item (an apple at the subject's place), the target the bowl
     Relation.CONTAIN: PrimitiveInputs(
-        Relation.CONTAIN, (SUBJECT[0], SUBJECT[1], 0.07), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.01),
+        Relation.CONTAIN, (SUBJECT[0], SUBJECT[1], 0.07), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.07),
         held_height=0.07, target_height=0.07, target_opening_radius=0.08,
     ),
     # brush: handle grasped, bristles 5 cm ahead and 3 cm below; plate (r 10 cm, surface 1.2 cm)
     Relation.WIPE: PrimitiveInputs(
-        Relation.WIPE, (SUBJECT[0], SUBJECT[1], 0.03), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.012),
-        held_height=0.03, target_height=0.02, target_opening_radius=0.10, functional_offset=(0.05, 0.0, -0.03),
+        Relation.WIPE, (SUBJECT[0], SUBJECT[1], 0.03), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.02),
+        held_height=0.03, target_height=0.02, target_floor_height=0.008, target_opening_radius=0.10, functional_offset=(0.05, 0.0, -0.03),
     ),
     # pan held by its handle along +x, contents centre 10 cm ahead; bowl
     Relation.DUMP: PrimitiveInputs(
-        Relation.DUMP, (SUBJECT[0] - 0.10, SUBJECT[1], 0.04), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.01),
+        Relation.DUMP, (SUBJECT[0] - 0.10, SUBJECT[1], 0.04), (1.0, 0.0, 0.0), (OBJECT[0], OBJECT[1], 0.07),
         held_height=0.05, target_height=0.07, target_opening_radius=0.08, functional_offset=(0.10, 0.0, -0.03),
     ),
 }
@@ -189,9 +191,25 @@ def test_cut_edge_down_and_pressed_deep_enough() -> None:
     m = wps["press"].tool_pose.matrix()
     to_world = m[:3, :3] @ g.r.T  # the knife's rotation from rest
     edge_dir = np.array([0.0, -1.0, 0.0])  # across the handle, toward the blade centre's side
-    assert np.allclose(to_world @ edge_dir, (0.0, 0.0, -1.0), atol=1e-9)
+    # edge faces down, pitched tip-down by 30° in the blade's (now vertical) plane
+    assert (to_world @ edge_dir)[2] == pytest.approx(-math.cos(math.radians(30.0)))
+    assert abs((to_world @ np.array([0.0, 0.0, 1.0]))[2]) < 1e-9  # blade normal horizontal
+    tip = to_world @ np.array([1.0, 0.0, 0.0])
+    assert tip[2] == pytest.approx(-math.sin(math.radians(30.0)))
     edge0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset) + inputs.functional_half_width * edge_dir
     edge = m[:3, 3] + to_world @ (edge0 - g.p)
     assert edge[2] <= 0.2 * inputs.target_height
     assert np.allclose(edge[:2], OBJECT, atol=1e-9)
     assert wps["press"].contact and wps["press"].linear
+
+
+def test_scoop_dips_to_the_floor_and_wipe_presses_the_surface() -> None:
+    for rel, name in ((Relation.SCOOP, "dip"), (Relation.WIPE, "press")):
+        inputs = CASES[rel]
+        g = grasp_frame(inputs)
+        wp = {w.name: w for w in waypoints(inputs, GraspVariant())}[name]
+        m = wp.tool_pose.matrix()
+        f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+        f = m[:3, 3] + m[:3, :3] @ g.r.T @ (f0 - g.p)
+        assert inputs.floor_height - 0.005 <= f[2] <= inputs.floor_height + 0.011
+        assert wp.contact

@@ -23,7 +23,9 @@ the grasp axis lies across the gap between the pads.
 * **Rim grasp** (near-vertical grasp axis: the wrap-grasp region of a container's wall or a
   mug's loop handle): top-down pinch of the wall at the rim, on the side the grasp point was
   seen: tool x radial (across the wall), tool frame :data:`RIM_GRASP_DEPTH` below the rim at
-  radius ``held_opening_radius`` from ``held_center``.
+  radius ``held_opening_radius`` from ``held_center``. Without ``held_center`` the grasp
+  point's own x, y are taken to lie on the wall, pinched at the rim with the fingers closing
+  along the horizontal line from the arm's base.
 * Variants (tried in order by the planner, :func:`grasp_variants`): the gripper turned by π
   about its approach (the fingers are symmetric) and the approach tilted outward (away from
   the arm's base) by 25° or 45° about the tool x or y axis, for far targets where a vertical
@@ -40,7 +42,8 @@ about ``ẑ × w`` turns toward ``w``.
 Heights: every object rests on the table, so the held body's lowest point is at z = 0 at
 grasp time; lifting it by Δ puts its bottom at Δ. Transport lifts to clear the target's top by
 :data:`CLEARANCE`. Apart from waypoints flagged ``contact`` (the held tool touches the target),
-the tool frame stays ≥ 1 cm above the table (the fingertips ≥ 3 mm: the IK's table limit).
+the tool frame stays ≥ 1 cm above the table; no arm geom comes within 2 mm of it (the IK's table
+limit; the plan rejects < 1 mm anywhere on the trajectory).
 """
 
 from __future__ import annotations
@@ -82,6 +85,9 @@ CUT_DEPTH_FRACTION = 0.1
 #: Press the wiping surface this far below the observed target surface (m).
 WIPE_PRESS = 0.004
 DEFAULT_BLADE_HALF_WIDTH = 0.015
+#: Unobserved floor / surface height of a target, as a fraction of its height (kitchen vessels
+#: and plates have 4–8 mm bottoms under 3–10 cm walls).
+FLOOR_FRACTION = 0.15
 
 
 @dataclass(frozen=True)
@@ -91,9 +97,12 @@ class PrimitiveInputs:
     * ``grasp_point``: middle of the held body's grasp region (its observed top surface).
     * ``grasp_axis``: unit principal axis of the grasp region's points (fingers close across it).
     * ``effect_point``: middle of the target's region the relation acts on (contain region of a
-      container, i.e. its floor or contents surface; the body top of a food; the wiped surface).
+      container, the body of a food, the wiped surface). Only its x, y are used: the
+      affordance stage reports z = the target's top; heights come from the fields below.
     * ``held_height`` / ``target_height``: top of each body above the table.
     * ``target_rim_height``: rim of a target container (``None``: ``target_height``).
+    * ``target_floor_height``: the target's interior floor or contents surface (containers), or
+      its wiped surface (``None``: :data:`FLOOR_FRACTION` × ``target_height``).
     * ``target_opening_radius``: radius of the target's opening or wiped surface (0 if none).
     * ``functional_offset``: the held body's functional part (spoon head, blade centre, cup
       opening centre, wiping surface centre, plate/pan contents centre) minus ``grasp_point``.
@@ -112,6 +121,7 @@ class PrimitiveInputs:
     held_height: float
     target_height: float
     target_rim_height: float | None = None
+    target_floor_height: float | None = None
     target_opening_radius: float = 0.0
     functional_offset: Vec3 = (0.0, 0.0, 0.0)
     functional_half_width: float = 0.0
@@ -122,6 +132,12 @@ class PrimitiveInputs:
     @property
     def rim_height(self) -> float:
         return self.target_height if self.target_rim_height is None else self.target_rim_height
+
+    @property
+    def floor_height(self) -> float:
+        if self.target_floor_height is not None:
+            return self.target_floor_height
+        return FLOOR_FRACTION * self.target_height
 
 
 @dataclass(frozen=True)
@@ -262,9 +278,15 @@ def _functional(inputs: PrimitiveInputs) -> np.ndarray:
 
 
 def _handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
-    """Horizontal unit direction from the grasp point toward the functional part."""
+    """Horizontal unit direction along the handle, from the grasp point toward the functional
+    part: the grasp axis signed by the offset (the offset's own direction if the axis is
+    vertical)."""
     off = _horizontal(np.asarray(inputs.functional_offset, float))
-    return _unit(off, _horizontal(np.asarray(inputs.grasp_axis, float)) + np.array([1e-6, 0.0, 0.0]))
+    a = _horizontal(np.asarray(inputs.grasp_axis, float))
+    if np.linalg.norm(a) < 0.3:
+        return _unit(off, np.array([1.0, 0.0, 0.0]))
+    a = _unit(a)
+    return -a if a @ off < 0 else a
 
 
 def _directions(e: np.ndarray) -> list[np.ndarray]:
@@ -292,7 +314,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     span = 0.4 * max(inputs.target_opening_radius, 0.03)
     start, end = e - span * dh, e + span * dh
     above = inputs.rim_height + 0.04
-    dip_z = e[2] + 0.01
+    dip_z = inputs.floor_height + 0.01
     down, half = rot(n, SCOOP_PITCH), rot(n, SCOOP_PITCH / 3)
     eye = np.eye(3)
     return _grasp_phase(inputs, g, lift) + [
@@ -398,7 +420,7 @@ def wipe(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     eye = np.eye(3)
     start, mid = e - 0.6 * radius * w, e + 0.6 * radius * w
     off = e + (radius + 0.02) * w
-    z_s = e[2] - WIPE_PRESS
+    z_s = inputs.floor_height - WIPE_PRESS
     return _grasp_phase(inputs, g, lift) + [
         Waypoint("transport", carry(g, eye, f0, np.array([start[0], start[1], f0[2] + lift]))),
         Waypoint("over", carry(g, eye, f0, np.array([start[0], start[1], inputs.rim_height + 0.03]))),
@@ -418,7 +440,7 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     lift = max(MIN_LIFT, rim + CLEARANCE)
     e = np.asarray(inputs.effect_point, float)
     gp = g.p
-    bottom = e[2] + 0.01
+    bottom = inputs.floor_height + 0.01
     if inputs.target_opening_radius < 0.07:
         bottom = max(bottom, rim + 0.02 - gp[2])
     eye = np.eye(3)

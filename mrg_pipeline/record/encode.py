@@ -66,6 +66,7 @@ def scene_msg(scene: Scene, settled: Mapping[str, Pose]) -> mrg_pb2.Scene:
             height=float(m.height),
             interior=_interior_msg(m),
             bead_count=o.beads,
+            crumb_count=o.crumbs,
             mass_kg=float(m.physical.mass),
         )
         for k, v in o.params.items():

@@ -4,7 +4,7 @@
 
     ┌──────────────── 3-D world ───────────────┬── camera | affordance | depth (tabs) ──┐
     │ robot, objects, beads, grasp/effect,     │ colour + predicted boxes + MRG edges   │
-    │ waypoints, tool paths, camera frustum    ├──── predicted MRG ───┬──── GT MRG ─────┤
+    │ waypoints, tool paths, camera + image    ├──── predicted MRG ───┬──── GT MRG ─────┤
     ├──── joints | gripper | IK | outcome ─────┼── stages | outcome | replay | plan ────┤
     └──────────────────────────────────────────┴────────────────────────────────────────┘
 
@@ -45,11 +45,13 @@ def eye_of(ctx: EpisodeContext | None) -> rrb.EyeControls3D | None:
 def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
     """The replay blueprint (the same for every episode but for the camera's frame name)."""
     plane = E.image_plane_frame(camera_frame(ctx))
+    robot = ctx.robot_name if ctx is not None else ""
+    hidden = [f"- {E.ROBOT}/{robot}/collision_geometries/**"] if robot else []  # drawn over the visuals
     world = rrb.Spatial3DView(
         name="3-D world",
         origin="/",
-        contents=[f"+ {E.WORLD}/**", f"+ {E.ROBOT}/**", f"+ {E.TF}", "+ /tf_static", "+ /scene_poses/**",
-                  f"+ {E.CAMERA}", f"+ {E.COLOR}", f"+ {E.DEPTH}"],
+        contents=[f"+ {E.WORLD}/**", f"+ {E.ROBOT}/**", *hidden, f"+ {E.TF}", "+ /tf_static", "+ /scene_poses/**",
+                  f"+ {E.CAMERA}", f"+ {E.COLOR}"],  # depth's point cloud hides the meshes: add it in the viewer
         spatial_information=rrb.SpatialInformation(target_frame=E.WORLD_FRAME,
                                                    axes=rr.ViewCoordinates.RIGHT_HAND_Z_UP, show_axes=False),
         line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),

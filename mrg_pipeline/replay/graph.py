@@ -21,7 +21,7 @@ WEAK_EDGE_COLOR = (150, 150, 150, 255)
 NODE_COLOR = (230, 230, 230, 255)
 GT_COLOR = (60, 200, 90, 255)
 #: Graph-view positions are image pixels times this (spreads the nodes against their labels).
-POSITION_SCALE = 2.5
+POSITION_SCALE = 1.0
 #: At most this many edges of a predicted graph are drawn (the best-ranked; the task edge always).
 MAX_EDGES = 12
 

@@ -2,7 +2,7 @@
 
 Replay reads a file twice through :class:`~mrg_pipeline.record.reader.EpisodeReader`: first
 the few small topics every view needs to give the other messages their meaning
-(:data:`CONTEXT_TOPICS`: the scene, the stage events, the calibration, both graphs, the task),
+(:data:`CONTEXT_TOPICS`: the URDF, the scene, the stage events, the calibration, both graphs, the task),
 which skips the image chunks, then every message in log order. Topics the file does not hold
 are simply absent from the context (``None``) and from the replay.
 
@@ -21,10 +21,12 @@ the last stage that ended before it (0 when the file has no stage events).
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
 from mrg_pipeline.record import topics
+from mrg_pipeline.record.foxglove import ros2_string_from_cdr
 from mrg_pipeline.record.proto import mrg_pb2
 from mrg_pipeline.record.reader import EpisodeReader
 
@@ -50,7 +52,8 @@ TOPIC_STAGE: dict[str, str] = {
 
 #: Small topics read before the replay proper.
 CONTEXT_TOPICS: frozenset[str] = frozenset(
-    {topics.SCENE, topics.STAGE, topics.CAMERA_CALIBRATION, topics.GT_MRG, topics.TASK, topics.MRG_GRAPH}
+    {topics.ROBOT_DESCRIPTION, topics.SCENE, topics.STAGE, topics.CAMERA_CALIBRATION, topics.GT_MRG, topics.TASK,
+     topics.MRG_GRAPH}
 )
 
 
@@ -119,6 +122,7 @@ class EpisodeContext:
     gt_graph: mrg_pb2.Graph | None = None
     graph: mrg_pb2.Graph | None = None
     task: mrg_pb2.Task | None = None
+    urdf: str = ""
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -136,6 +140,14 @@ class EpisodeContext:
         ident = self.episode.get("episode_id") or os.path.basename(self.path)
         method = self.episode.get("method", "")
         return f"{ident} ({method})" if method else ident
+
+    @property
+    def robot_name(self) -> str:
+        """The ``<robot name>`` of the URDF ("" without one)."""
+        try:
+            return ET.fromstring(self.urdf).get("name", "") if self.urdf else ""
+        except ET.ParseError:
+            return ""
 
     def object_name(self, index: int) -> str:
         """The scene name of object ``index`` (``obj<index>`` without a scene)."""
@@ -166,6 +178,8 @@ def open_episode(path: str | os.PathLike[str]) -> tuple[EpisodeReader, EpisodeCo
                 ctx_fields["graph"] = msg
             elif item.topic == topics.TASK:
                 ctx_fields["task"] = msg
+            elif item.topic == topics.ROBOT_DESCRIPTION and isinstance(msg, (bytes, bytearray)):
+                ctx_fields.setdefault("urdf", ros2_string_from_cdr(msg))
     ctx = EpisodeContext(
         path=str(reader.path),
         partial=reader.partial,

@@ -34,6 +34,8 @@ from mrg_pipeline.replay.meshes import fallback_box, object_meshes
 
 #: Distance (m) at which the pinhole's image plane is drawn in the 3-D view.
 IMAGE_PLANE_DISTANCE = 0.25
+#: Pin graph nodes at their boxes' image positions (else Rerun's force layout places them).
+FIXED_GRAPH_POSITIONS = False
 #: The executed tool path is re-logged every this many /tf messages (and at the end).
 TOOL_PATH_EVERY = 10
 
@@ -378,7 +380,8 @@ class EpisodeLogger:
     def _log_graph(self, entity: str, graph: mrg_pb2.Graph, labels: list[str], task_edge: int | None,
                    color: tuple[int, int, int, int], max_edges: int = G.MAX_EDGES) -> None:
         lay = G.graph_layout(graph, labels, task_edge, color, max_edges)
-        self.rec.log(entity, rr.GraphNodes(lay.node_ids, positions=lay.positions, labels=lay.labels,
+        positions = lay.positions if FIXED_GRAPH_POSITIONS else None
+        self.rec.log(entity, rr.GraphNodes(lay.node_ids, positions=positions, labels=lay.labels,
                                            colors=lay.colors, radii=lay.radii, show_labels=True),
                      rr.GraphEdges(lay.edges, graph_type="directed"))
 

@@ -23,6 +23,7 @@ from mrg_pipeline.scene.library import make_instance
 from mrg_pipeline.scene.relations import gt_triplets
 from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
+from mrg_pipeline.sim.contents import BEAD, CRUMB, particle_layout
 from mrg_pipeline.types import Pose, Scene, SceneObject, Triplet
 
 CLEARANCE = 0.02  # m between footprints
@@ -122,8 +123,14 @@ def instantiate(spec: SceneSpec) -> Scene:
             models.append(make_instance(o.category, spec.split, np.random.default_rng([spec.seed, 1, i]), o.params or None))
         except SpecError as err:  # name the field in the scene file, not in the library
             raise SpecError(spec.source, f"objects[{i}].params", err.problem) from None
-        if o.beads and models[-1].interior is None:
-            raise SpecError(spec.source, f"objects[{i}].contents", f"a {o.category} has no interior to hold beads")
+        if (o.beads or o.crumbs) and models[-1].interior is None:
+            raise SpecError(spec.source, f"objects[{i}].contents", f"a {o.category} has no interior to hold beads or crumbs")
+        for count, particle in ((o.beads, BEAD), (o.crumbs, CRUMB)):
+            if count:
+                try:
+                    particle_layout(models[-1], count, particle)
+                except SpecError as err:
+                    raise SpecError(spec.source, f"objects[{i}].contents", err.problem) from None
     poses = place_objects(spec, models)
     triplets = gt_triplets(models)
     task = choose_task(spec, triplets)
@@ -141,6 +148,7 @@ def instantiate(spec: SceneSpec) -> Scene:
                 model=model,
                 pose=pose,
                 beads=o.beads,
+                crumbs=o.crumbs,
             )
         )
     return Scene(spec=spec, objects=tuple(objects), triplets=triplets, task=task)

@@ -13,7 +13,7 @@ Example (``episodes/scenes/kitchen-demo.yaml``)::
     objects:
       - category: spoon
       - category: bowl
-        contents: {beads: 30}
+        contents: {beads: 30}      # or crumbs: N, on its surface (for wipe)
         pose: {x: 0.42, y: 0.10, yaw_deg: 0}
       - category: apple
     task: {relation: scoop, subject: 0, object: 1}   # or: auto
@@ -66,6 +66,7 @@ class ObjectSpec:
     params: Mapping[str, float] = field(default_factory=dict)
     pose: PlacementSpec | None = None
     beads: int = 0
+    crumbs: int = 0
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,9 @@ class SceneSpec:
                 d["params"] = dict(o.params)
             if o.pose is not None:
                 d["pose"] = dataclasses.asdict(o.pose)
-            if o.beads:
-                d["contents"] = {"beads": o.beads}
+            contents = {k: v for k, v in (("beads", o.beads), ("crumbs", o.crumbs)) if v}
+            if contents:
+                d["contents"] = contents
             objs.append(d)
         if self.task.auto:
             task: Any = "auto"
@@ -287,11 +289,12 @@ def parse_scene(data: Any, source: str = "<inline>", path: str = "") -> SceneSpe
         if f.get("pose") is not None:
             pp = _Fields(source, f.field("pose"), f.get("pose"), {"x", "y", "yaw_deg"}, {"x", "y"})
             pose = PlacementSpec(pp.number("x", lo=-1.0, hi=1.0), pp.number("y", lo=-1.0, hi=1.0), pp.number("yaw_deg", 0.0, -360.0, 360.0))
-        beads = 0
+        beads = crumbs = 0
         if f.get("contents") is not None:
-            cf = _Fields(source, f.field("contents"), f.get("contents"), {"beads"})
+            cf = _Fields(source, f.field("contents"), f.get("contents"), {"beads", "crumbs"})
             beads = int(cf.integer("beads", 0, lo=0, hi=MAX_BEADS))
-        objects.append(ObjectSpec(category=category, params=params, pose=pose, beads=beads))
+            crumbs = int(cf.integer("crumbs", 0, lo=0, hi=MAX_BEADS))
+        objects.append(ObjectSpec(category=category, params=params, pose=pose, beads=beads, crumbs=crumbs))
     task = parse_task(source, top.field("task"), top.get("task"), len(objects))
     cam = CameraSpec()
     if top.get("camera") is not None:

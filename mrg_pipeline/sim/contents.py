@@ -1,45 +1,58 @@
-"""Granular contents: the beads that containers hold (poured, scooped, dumped later).
+"""Granular contents: beads that containers hold (poured, scooped, dumped) and crumbs on
+surfaces (wiped off).
 
-Beads are 6 mm spheres (radius 3 mm, 0.25 g, friction 0.8), as in DESIGN §4. A rigid sphere
-has no rolling resistance in PhysX, so a bead on a curved bowl bottom would rock for many
-seconds; angular damping (:data:`BEAD_ANGULAR_DAMPING`, 1/s) stands in for the rolling
-friction of real granular material. They are laid in
-a square grid, layer by layer, inside the container's interior (shrunk by one bead radius plus
-a 1 mm margin from its walls), then fall the last millimetre when the world settles.
+* Beads are 6 mm spheres (radius 3 mm, 0.25 g, friction 0.8), as in DESIGN §4.
+* Crumbs are 4 × 4 × 3 mm boxes (0.05 g, friction 0.6), flat so they do not roll.
+
+A rigid sphere has no rolling resistance in PhysX, so a bead on a curved bowl bottom would rock
+for many seconds; angular damping (:attr:`Particle.angular_damping`, 1/s) stands in for the
+rolling friction of real granular material.
+
+Particles are laid on a square grid, layer by layer, inside the container's interior: a
+candidate is kept when the particle's centre and its four horizontal extremes (grown by 1 mm)
+are all inside the interior, so none starts inside a wall; they fall the last millimetre when
+the world settles.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import sapien
 
+from mrg_pipeline.errors import SpecError
 from mrg_pipeline.types import Pose
 
-BEAD_RADIUS = 0.003
-BEAD_MASS = 0.00025
-BEAD_COLOR = (0.95, 0.78, 0.20, 1.0)
-BEAD_FRICTION = 0.8
-BEAD_ANGULAR_DAMPING = 8.0
-BEAD_LINEAR_DAMPING = 0.5
+
+@dataclass(frozen=True)
+class Particle:
+    """A kind of granular content: its shape, mass and surface."""
+
+    kind: str  # "bead" (sphere) or "crumb" (box)
+    half_size: float  # radius of a bead, horizontal half side of a crumb (m)
+    half_height: float
+    mass: float  # kg
+    friction: float
+    color: tuple[float, float, float, float]
+    angular_damping: float
+    linear_damping: float
 
 
-def bead_layout(model, count: int) -> np.ndarray:
-    """``count`` bead centres in the object frame, inside ``model.interior``.
+BEAD = Particle("bead", 0.003, 0.003, 0.00025, 0.8, (0.95, 0.78, 0.20, 1.0), 8.0, 0.5)
+CRUMB = Particle("crumb", 0.002, 0.0015, 0.00005, 0.6, (0.55, 0.35, 0.15, 1.0), 2.0, 0.5)
 
-    Candidates lie on a square grid of pitch 2r + 0.8 mm, layer above layer from the bottom;
-    a candidate is kept when the bead's centre and its four horizontal extremes (grown by
-    1 mm) are all inside the interior, so no bead starts inside a wall.
-    """
+
+def particle_layout(model, count: int, particle: Particle = BEAD) -> np.ndarray:
+    """``count`` particle centres in the object frame, inside ``model.interior``."""
     it = model.interior
-    pitch = 2 * BEAD_RADIUS + 0.0008
-    reach = it.opening_radius + BEAD_RADIUS
-    n = int(math.ceil(reach / pitch))
+    pitch = 2 * particle.half_size + 0.0008
+    n = int(math.ceil((it.opening_radius + particle.half_size) / pitch))
     cx, cy = it.center
-    offsets = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float) * (BEAD_RADIUS + 0.001)
+    offsets = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float) * (particle.half_size + 0.001)
     out: list[tuple[float, float, float]] = []
-    z = it.z_bottom + BEAD_RADIUS + 0.001
+    z = it.z_bottom + particle.half_height + 0.001
     while len(out) < count and z < it.z_top:
         for i in range(-n, n + 1):
             for j in range(-n, n + 1):
@@ -49,29 +62,34 @@ def bead_layout(model, count: int) -> np.ndarray:
                     out.append((x, y, z))
                     if len(out) == count:
                         return np.array(out)
-        z += pitch
-    if len(out) < count:
-        from mrg_pipeline.errors import SpecError
-
-        raise SpecError("contents", f"{model.category}.beads", f"only {len(out)} beads fit in this {model.category}, {count} asked")
-    return np.array(out)
+        z += 2 * particle.half_height + 0.0008
+    raise SpecError("contents", f"{model.category}.{particle.kind}s",
+                    f"only {len(out)} {particle.kind}s fit in this {model.category}, {count} asked")
 
 
-def add_beads(scene: sapien.Scene, model, pose: Pose, count: int, prefix: str) -> list[sapien.Entity]:
-    """Add ``count`` dynamic beads inside the container ``model`` placed at ``pose``."""
+def add_particles(scene: sapien.Scene, model, pose: Pose, count: int, prefix: str,
+                  particle: Particle = BEAD) -> list[sapien.Entity]:
+    """Add ``count`` dynamic particles inside the container ``model`` placed at ``pose``."""
     world = pose.matrix()
-    mat = scene.create_physical_material(BEAD_FRICTION, BEAD_FRICTION, 0.0)
-    vis = sapien.render.RenderMaterial(base_color=list(BEAD_COLOR), roughness=0.4)
-    beads = []
-    for k, p in enumerate(bead_layout(model, count)):
+    mat = scene.create_physical_material(particle.friction, particle.friction, 0.0)
+    vis = sapien.render.RenderMaterial(base_color=list(particle.color), roughness=0.5)
+    h, hz, m = particle.half_size, particle.half_height, particle.mass
+    out = []
+    for k, p in enumerate(particle_layout(model, count, particle)):
         b = scene.create_actor_builder()
-        b.add_sphere_collision(radius=BEAD_RADIUS, material=mat)
-        b.add_sphere_visual(radius=BEAD_RADIUS, material=vis)
-        b.set_mass_and_inertia(BEAD_MASS, sapien.Pose(), [0.4 * BEAD_MASS * BEAD_RADIUS**2] * 3)
+        if particle.kind == "bead":
+            b.add_sphere_collision(radius=h, material=mat)
+            b.add_sphere_visual(radius=h, material=vis)
+            inertia = [0.4 * m * h * h] * 3
+        else:
+            b.add_box_collision(half_size=[h, h, hz], material=mat)
+            b.add_box_visual(half_size=[h, h, hz], material=vis)
+            inertia = [m * (h * h + hz * hz) / 3, m * (h * h + hz * hz) / 3, m * 2 * h * h / 3]
+        b.set_mass_and_inertia(m, sapien.Pose(), inertia)
         entity = b.build(name=f"{prefix}_{k}")
         body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
-        body.set_angular_damping(BEAD_ANGULAR_DAMPING)
-        body.set_linear_damping(BEAD_LINEAR_DAMPING)
+        body.set_angular_damping(particle.angular_damping)
+        body.set_linear_damping(particle.linear_damping)
         entity.set_pose(sapien.Pose((world @ np.append(p, 1.0))[:3]))
-        beads.append(entity)
-    return beads
+        out.append(entity)
+    return out

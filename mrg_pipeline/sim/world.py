@@ -18,7 +18,7 @@ import sapien
 from mrg_pipeline.errors import SimulationError
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.camera import RGBDCamera
-from mrg_pipeline.sim.contents import add_beads
+from mrg_pipeline.sim.contents import BEAD, CRUMB, add_particles
 from mrg_pipeline.sim.objects import BuiltObject, build_object
 from mrg_pipeline.sim.robot import Robot, load_robot
 from mrg_pipeline.types import Pose, Scene
@@ -70,9 +70,18 @@ class World:
         self.robot.set_qpos(self.robot.HOME_Q, self.robot.OPEN)
         self.objects: list[BuiltObject] = [build_object(self.sim, o.model, o.pose, o.name) for o in scene.objects]
         self.beads: list[sapien.Entity] = []
-        for o, built in zip(scene.objects, self.objects):
+        self.crumbs: list[sapien.Entity] = []
+        bead_owner: list[int] = []
+        crumb_owner: list[int] = []
+        for o in scene.objects:
             if o.beads:
-                self.beads.extend(add_beads(self.sim, o.model, o.pose, o.beads, prefix=f"{o.name}/bead"))
+                self.beads.extend(add_particles(self.sim, o.model, o.pose, o.beads, f"{o.name}/bead", BEAD))
+                bead_owner += [o.index] * o.beads
+            if o.crumbs:
+                self.crumbs.extend(add_particles(self.sim, o.model, o.pose, o.crumbs, f"{o.name}/crumb", CRUMB))
+                crumb_owner += [o.index] * o.crumbs
+        self.bead_owner = np.array(bead_owner, dtype=int)
+        self.crumb_owner = np.array(crumb_owner, dtype=int)
         self.camera = RGBDCamera(self.sim, layout.D435I_COLOR, camera_pose)
         self.time_ns = 0
         self._dt_ns = int(round(physics.timestep * 1e9))
@@ -133,6 +142,12 @@ class World:
     def bead_positions(self) -> np.ndarray:
         return np.array([b.get_pose().p for b in self.beads], dtype=float).reshape(-1, 3)
 
+    def crumb_positions(self) -> np.ndarray:
+        return np.array([c.get_pose().p for c in self.crumbs], dtype=float).reshape(-1, 3)
+
+    def particle_positions(self) -> np.ndarray:
+        return np.concatenate([self.bead_positions(), self.crumb_positions()])
+
     def run(self, n: int, on_tick: Callable[[], None] | None = None, tick_every: int = 10) -> None:
         """Step ``n`` times, calling ``on_tick`` after every ``tick_every`` steps (recording)."""
         for k in range(1, n + 1):
@@ -157,10 +172,10 @@ class World:
         """
         steps_per_window = max(1, int(round(window_s / self.physics.timestep)))
         self.run(max(0, int(round(min_s / self.physics.timestep)) - steps_per_window), on_tick, tick_every)
-        ref = np.concatenate([self.object_positions(), self.bead_positions()])
+        ref = np.concatenate([self.object_positions(), self.particle_positions()])
         while True:
             self.run(steps_per_window, on_tick, tick_every)
-            now = np.concatenate([self.object_positions(), self.bead_positions()])
+            now = np.concatenate([self.object_positions(), self.particle_positions()])
             if not np.all(np.isfinite(now)):
                 raise SimulationError("the simulation became unstable while settling (non-finite poses)")
             motion = float(np.max(np.linalg.norm(now - ref, axis=1))) if len(now) else 0.0

@@ -28,8 +28,12 @@ points, in the image and in the world, using only the recorded depth and camera 
   behind the opening's centre (6 cm on kitchen-demo's bowl); the rim's horizontal extent is
   seen almost whole and centres on the opening. ``effect_px`` is that point projected back.
 * **Observed geometry** for the motion primitives: each object's top height above the table
-  (99th percentile of its points' z), its horizontal radius about the effect point (90th
-  percentile), and the offset from the grasp point to the functional part's centroid.
+  (99th percentile of its points' z); the target's floor (5th percentile of its effect
+  region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
+  effect region); the offset from the grasp point to the functional part's centroid and that
+  part's half width across the grasp axis; the held object's footprint centre (its points'
+  horizontal bounding-box centre, on the table) and rim radius (half its ``pour`` region's
+  horizontal extent, for held containers).
 """
 
 from __future__ import annotations
@@ -91,8 +95,12 @@ class AffordancePoints:
     effect_part: str
     grasped_top_z: float
     target_top_z: float
+    target_floor_z: float  # lowest seen point of the effect region (5th percentile of its z)
     target_radius: float
     functional_offset: tuple[float, float, float]  # grasp point → functional part centroid
+    functional_half_width: float
+    held_center: tuple[float, float, float]
+    held_opening_radius: float
     point_choice: str
     subject_mask: PartMask
     object_mask: PartMask
@@ -199,6 +207,12 @@ def affordance_points(
     if np.dot(axis, toward) < 0 or (not len(f_pts) and axis[0] < 0):
         axis = -axis
     offset = (f_pts.mean(axis=0) - grasp_pt) if len(f_pts) else np.zeros(3)
+    across = np.cross([0.0, 0.0, 1.0], axis)
+    across = across / (np.linalg.norm(across) or 1.0)
+    half_width = float(np.ptp(f_pts @ across) / 2) if len(f_pts) else 0.0
+    held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
+    rim = _points(grasped, grasped.labels == AFFORDANCES.index("pour"), capture)
+    held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
     e_region, e_name = _union(target, EFFECT_PART[relation])
     e_pts = _points(target, e_region, capture)
     t_pts = _points(target, target.labels > 0, capture)
@@ -207,7 +221,7 @@ def affordance_points(
     top = float(np.percentile(t_pts[:, 2], 99))
     effect_pt = np.array([*(e_pts[:, :2].min(axis=0) + e_pts[:, :2].max(axis=0)) / 2, top])
     effect_px = project(effect_pt, capture)
-    radius = float(np.percentile(np.linalg.norm(t_pts[:, :2] - effect_pt[:2], axis=1), 90)) if len(t_pts) else 0.0
+    radius = float(np.max(np.ptp(e_pts[:, :2], axis=0)) / 2)
     return AffordancePoints(
         relation=relation,
         grasped=grasped_name,
@@ -219,8 +233,12 @@ def affordance_points(
         effect_part=e_name,
         grasped_top_z=float(np.percentile(all_pts[:, 2], 99)) if len(all_pts) else float(grasp_pt[2]),
         target_top_z=top,
+        target_floor_z=float(np.percentile(e_pts[:, 2], 5)),
         target_radius=radius,
         functional_offset=tuple(float(x) for x in offset),
+        functional_half_width=half_width,
+        held_center=tuple(float(x) for x in held_center),
+        held_opening_radius=held_opening,
         point_choice=choice,
         subject_mask=subject,
         object_mask=obj,

@@ -1,0 +1,39 @@
+"""Stage 6, *motion*: the affordance stage's observations → the relation's motion primitive →
+a mink IK plan with a timed joint trajectory (:func:`mrg_pipeline.motion.plan.plan`).
+
+Everything the primitive needs comes from :class:`AffordancePoints`, i.e. from the masks and
+the recorded depth; nothing is read from the simulator's state.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from mrg_pipeline.motion.plan import MotionPlan, plan
+from mrg_pipeline.motion.primitives import PrimitiveInputs
+from mrg_pipeline.stages.affordance import AffordancePoints
+
+
+def primitive_inputs(points: AffordancePoints) -> PrimitiveInputs:
+    """Map the affordance stage's observations onto the primitive's inputs."""
+    return PrimitiveInputs(
+        relation=points.relation,
+        grasp_point=points.grasp_point,
+        grasp_axis=points.grasp_axis,
+        effect_point=points.effect_point,
+        held_height=points.grasped_top_z,
+        target_height=points.target_top_z,
+        target_rim_height=points.target_top_z,
+        target_floor_height=points.target_floor_z,
+        target_opening_radius=points.target_radius,
+        functional_offset=points.functional_offset,
+        functional_half_width=points.functional_half_width,
+        held_center=points.held_center,
+        held_opening_radius=points.held_opening_radius,
+    )
+
+
+def plan_motion(points: AffordancePoints, start_q: Sequence[float]) -> MotionPlan:
+    """Plan the task's primitive from the arm's current configuration (never raises when the
+    task is unreachable: the plan says so)."""
+    return plan(primitive_inputs(points), start_q)
