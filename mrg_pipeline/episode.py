@@ -1,8 +1,10 @@
 """The episode runner: calls the stages in order, times them and records every output.
 
 Stages (DESIGN §3): scene → capture → mrg → recognition → affordance → motion → execute →
-outcome. A stage that this version does not implement yet is recorded honestly as a
-``/stage`` event with status ``"not available"``; nothing is faked in its place.
+outcome. A method this version cannot run yet is recorded honestly: its stages get ``/stage``
+events with status ``"not available"`` and nothing is faked in their place. A stage that ends
+the episode (task not recognised, unreachable waypoint) marks the remaining stages
+``"skipped"`` and the outcome says why.
 
 Validation and scene instantiation happen before the episode file is opened, so a bad spec
 leaves no file behind. Once the file is open, an exception or Ctrl-C closes it as a readable
@@ -21,46 +23,47 @@ from typing import Callable
 import numpy as np
 
 from mrg_pipeline import __version__
-from mrg_pipeline.methods import METHODS
+from mrg_pipeline.methods import METHODS, MethodUnavailable, make_method
+from mrg_pipeline.methods.oracle import gt_graph
+from mrg_pipeline.motion.plan import PlanTolerance
+from mrg_pipeline.outcome.criteria import Criteria, load_criteria
+from mrg_pipeline.outcome.predicates import StateSample, measure
 from mrg_pipeline.record import encode, foxglove, topics
 from mrg_pipeline.record.writer import EpisodeWriter
 from mrg_pipeline.scene.instantiate import instantiate
 from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.robot_description import build_urdf
-from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World, pose_from_sapien
-from mrg_pipeline.methods.oracle import gt_graph
-from mrg_pipeline.stages.capture import capture
-from mrg_pipeline.stages.recognition import TASK_IOU
-from mrg_pipeline.types import Box, EpisodeInfo, Pose, StageEvent, TaskRequest
+from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World
+from mrg_pipeline.stages.affordance import AffordanceError, affordance_points
+from mrg_pipeline.stages.capture import capture, sense
+from mrg_pipeline.stages.execute import execute
+from mrg_pipeline.stages.motion import plan_motion
+from mrg_pipeline.stages.recognition import TASK_IOU, recognise
+from mrg_pipeline.types import Box, Capture, EpisodeInfo, Outcome, Pose, Scene, StageEvent, TaskRequest
 
 STAGES: tuple[str, ...] = ("scene", "capture", "mrg", "recognition", "affordance", "motion", "execute", "outcome")
 WORLD_FRAME = "world"
 CAMERA_FRAME = "camera_color_optical_frame"
-NOT_AVAILABLE = "not implemented in mrg-pipeline {version} yet; nothing was run or faked"
+#: Camera frames recorded during execution, for replay (every n-th 50 Hz state sample: 2 Hz).
+CAMERA_EVERY_SAMPLES = 25
+NOT_AVAILABLE = "{what} is not implemented in mrg-pipeline {version} yet; nothing was run or faked"
 
 ProgressFn = Callable[[str, str, float], None]  # (stage, status, wall seconds)
 
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """What a finished run reports: where the file is and how each stage went."""
+    """What a finished run reports: where the file is, how each stage went, the outcome."""
 
     path: Path
     info: EpisodeInfo
     stages: tuple[StageEvent, ...]
     settle: SettleReport | None
+    outcome: Outcome | None
     recorder_wall_s: float
     total_wall_s: float
     status: str
-
-
-@dataclass
-class _Clock:
-    """Wall-clock accounting of the recorder's share of an episode."""
-
-    recorder_s: float = 0.0
-    events: list[StageEvent] = field(default_factory=list)
 
 
 def git_revision() -> str:
@@ -81,10 +84,6 @@ def default_output(spec: SceneSpec, method: str) -> Path:
     return root / f"{spec.name}_{method}_s{spec.seed}_{stamp}.mcap"
 
 
-def _relative(parent: Pose, child: Pose) -> Pose:
-    return Pose.from_matrix(np.linalg.inv(parent.matrix()) @ child.matrix())
-
-
 def tf_frames(world: World) -> list[tuple[str, str, Pose]]:
     """(parent, child, parent ← child) for every robot link and every object, now."""
     links = world.robot.link_poses()
@@ -95,9 +94,180 @@ def tf_frames(world: World) -> list[tuple[str, str, Pose]]:
         if parent is None:
             frames.append((WORLD_FRAME, child, pose))
         else:
-            frames.append((parent, child, _relative(links[parent], pose)))
+            frames.append((parent, child, Pose.from_matrix(np.linalg.inv(links[parent].matrix()) @ pose.matrix())))
     frames.extend((WORLD_FRAME, name, pose) for name, pose in world.object_poses().items())
     return frames
+
+
+@dataclass
+class _Recorder:
+    """The writer plus the wall-clock accounting of the recorder's share of an episode."""
+
+    writer: EpisodeWriter
+    report: ProgressFn
+    wall_s: float = 0.0
+    events: list[StageEvent] = field(default_factory=list)
+
+    def __call__(self, topic: str, build: Callable[[], object], t_ns: int) -> None:
+        """Build a message and write it; both count as the recorder's time."""
+        t = time.perf_counter()
+        self.writer.write_proto(topic, build(), t_ns)
+        self.wall_s += time.perf_counter() - t
+
+    def event(self, stage: str, status: str, start_ns: int, end_ns: int, wall: float, message: str = "") -> None:
+        ev = StageEvent(stage, status, start_ns, end_ns, wall, message)
+        self.events.append(ev)
+        self(topics.STAGE, lambda: encode.stage_msg(ev), end_ns)
+        self.report(stage, status, wall)
+
+    def frame(self, world: World) -> None:
+        """/tf of every link and object at the world's current time."""
+        self(topics.TF, lambda: foxglove.frame_transforms(world.time_ns, tf_frames(world)), world.time_ns)
+
+    def camera(self, cap: Capture) -> None:
+        ts = cap.stamp_ns
+        self(topics.CAMERA_COLOR, lambda: foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
+        self(topics.CAMERA_DEPTH, lambda: foxglove.depth_image(ts, CAMERA_FRAME, cap.depth), ts)
+
+
+class _Episode:
+    """One run: the state the stages hand on, and one method per stage."""
+
+    def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder):
+        self.spec, self.method_name, self.physics, self.criteria, self.rec = spec, method, physics, criteria, rec
+        self.settle: SettleReport | None = None
+        self.outcome: Outcome | None = None
+
+    def run(self, scene: Scene, scene_wall: float) -> None:
+        rec, spec = self.rec, self.spec
+        rec.writer.write_robot_description(build_urdf(), 0)
+        rec.event("scene", "ok", 0, 0, scene_wall, f"{len(scene.objects)} objects, {len(scene.triplets)} GT triplets, task {scene.task}")
+        cap, gt, world = self._capture(scene)
+        ts = cap.stamp_ns
+        request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, Box(0, 0, -1, -1)), gt.boxes.get(scene.task.object, Box(0, 0, -1, -1)))
+        remaining = list(STAGES[2:])
+
+        def finish(status: str, message: str) -> None:
+            for stage in remaining:
+                rec.event(stage, status, world.time_ns, world.time_ns, 0.0, message)
+
+        def end_early(outcome: Outcome, why: str) -> None:
+            """The episode ends before execution: skip the stages left, then record the outcome."""
+            remaining.remove("outcome")
+            finish("skipped", why)
+            self._outcome(outcome, world.time_ns)
+            rec.event("outcome", "ok", world.time_ns, world.time_ns, 0.0, f"{outcome.failure_reason}: {outcome.message}")
+
+        # ---- mrg
+        t0 = time.perf_counter()
+        try:
+            method = make_method(self.method_name, ground_truth=gt)
+        except MethodUnavailable:
+            rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
+            finish("not available", NOT_AVAILABLE.format(what=f"method {self.method_name!r}", version=__version__))
+            return
+        graph = method.build_mrg(cap)
+        rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph), ts)
+        rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0, f"{len(graph.nodes)} nodes, {len(graph.edges)} edges")
+
+        # ---- recognition
+        t0 = time.perf_counter()
+        recog = recognise(graph, request)
+        rec(topics.TASK, lambda: encode.recognised_task_msg(request, recog), ts)
+        rec.event(remaining.pop(0), "ok" if recog.recognised else "failed", ts, ts, time.perf_counter() - t0, recog.message)
+        if not recog.recognised:
+            end_early(Outcome(scene.task.relation, False, False, failure_reason="not recognised", message=recog.message),
+                      "the task was not recognised")
+            return
+
+        # ---- affordance
+        t0 = time.perf_counter()
+        try:
+            points = affordance_points(scene.task.relation, method.segment(cap, recog.subject_box), method.segment(cap, recog.object_box), cap)
+        except AffordanceError as err:
+            rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
+            end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),
+                      "no affordance points")
+            return
+        rec(topics.AFFORDANCE, lambda: encode.affordance_msg(points, scene.task, method.name, method.checkpoint), ts)
+        rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0,
+                  f"grasp {points.grasped} at {np.round(points.grasp_point, 3).tolist()}, effect on {points.effect_part}")
+
+        # ---- motion
+        t0 = time.perf_counter()
+        plan = plan_motion(points, world.robot.qpos())
+        tol = PlanTolerance()
+        rec(topics.MOTION_PLAN, lambda: encode.motion_plan_msg(plan, tol.position_m, tol.angle_rad), ts)
+        rec.event(remaining.pop(0), "ok" if plan.reachable else "failed", ts, ts, time.perf_counter() - t0,
+                  plan.error or f"{plan.primitive} ({plan.variant}), {len(plan.waypoints)} waypoints, {plan.trajectory.duration_s:.1f} s")
+        if not plan.reachable:
+            end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=plan.error),
+                      "the motion was unreachable")
+            return
+
+        # ---- execute
+        t0 = time.perf_counter()
+        held = scene.objects[scene.task.object if points.grasped == "object" else scene.task.subject].name
+        counter = {"n": 0}
+
+        def on_sample(sample: StateSample) -> None:
+            names, q, qd = world.robot.joint_state()
+            rec(topics.JOINT_STATES, lambda: encode.joint_states_msg(sample.t_ns, names, q, qd, world.robot.gripper_opening()), sample.t_ns)
+            rec(topics.SIM_STATE, lambda: encode.sim_state_msg(sample, world.bead_owner), sample.t_ns)
+            rec.frame(world)
+            counter["n"] += 1
+            if counter["n"] % CAMERA_EVERY_SAMPLES == 0:
+                rec.camera(sense(world))
+
+        ex = execute(world, plan.trajectory, held, on_sample=on_sample)  # type: ignore[arg-type]
+        t_end = world.time_ns
+        rec.event(remaining.pop(0), "failed" if ex.failure else "ok", ts, t_end, time.perf_counter() - t0,
+                  f"{ex.sim_s:.1f} s sim; {ex.message}")
+
+        # ---- outcome
+        t0 = time.perf_counter()
+        relation = scene.task.relation
+        measurements = measure(relation, scene.task, scene.objects, ex.trace)
+        success, failed = self.criteria.decide(relation, measurements)
+        reason = "" if success else (ex.failure or "predicate not met")
+        message = "success" if success else "; ".join(filter(None, [ex.message if ex.failure else "", ", ".join(failed)]))
+        self._outcome(Outcome(relation, True, success, measurements, self.criteria.thresholds[relation], reason, message), t_end)
+        rec.event(remaining.pop(0), "ok", t_end, t_end, time.perf_counter() - t0, message)
+
+    def _capture(self, scene: Scene):
+        """Build the world, let it settle (recording /tf at 50 Hz), render, record the capture."""
+        rec, spec = self.rec, self.spec
+        t0 = time.perf_counter()
+        rng = np.random.default_rng([spec.seed, 4])
+        cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
+        world = World(scene, cam_pose, self.physics)
+        t_built = time.perf_counter()
+        rec(topics.TF, lambda: foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)
+        rec.frame(world)
+        self.settle = settle = world.settle(on_tick=lambda: rec.frame(world))
+        t_settled = time.perf_counter()
+        cap, gt = capture(world, rng, depth_noise=spec.camera.depth_noise)
+        t_rendered = time.perf_counter()
+        ts = cap.stamp_ns
+        rec(topics.CAMERA_CALIBRATION, lambda: foxglove.camera_calibration(ts, CAMERA_FRAME, cap.intrinsics), ts)
+        rec.camera(cap)
+        rec(topics.SCENE, lambda: encode.scene_msg(scene, world.object_poses()), ts)
+        rec(topics.GT_MRG, lambda: encode.graph_msg(gt_graph(gt)), ts)
+        msg = (
+            f"settled in {settle.sim_s:.2f} s sim (max motion {settle.max_motion_m * 1000:.2f} mm over the last "
+            f"{settle.window_s} s); wall: build {t_built - t0:.2f} s, settle {t_settled - t_built:.2f} s, "
+            f"render {t_rendered - t_settled:.2f} s"
+        )
+        hidden = [o.name for o in scene.objects if o.index not in gt.boxes]
+        if hidden:
+            msg += f"; not visible: {', '.join(hidden)}"
+        rec.event("capture", "ok" if settle.settled else "failed", 0, ts, time.perf_counter() - t0, msg)
+        self.world = world
+        return cap, gt, world
+
+    def _outcome(self, outcome: Outcome, t_ns: int) -> None:
+        self.outcome = outcome
+        self.rec(topics.OUTCOME, lambda: encode.outcome_msg(outcome), t_ns)
 
 
 def run_episode(
@@ -106,23 +276,18 @@ def run_episode(
     out: Path,
     progress: ProgressFn | None = None,
     physics: PhysicsConfig = PhysicsConfig(),
+    criteria: Criteria | None = None,
 ) -> EpisodeResult:
-    """Run one episode of ``spec`` and write it to ``out`` (``.mcap``). Returns its summary."""
+    """Run one episode of ``spec`` with ``method`` and write it to ``out`` (``.mcap``)."""
+    if method not in METHODS:
+        from mrg_pipeline.errors import UnknownNameError
+
+        raise UnknownNameError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
     t_start = time.perf_counter()
-    report = progress or (lambda stage, status, wall: None)
-    clock = _Clock()
-
-    t0 = time.perf_counter()
+    criteria = criteria or load_criteria()
     scene = instantiate(spec)  # validation errors surface here, before any file exists
-    scene_wall = time.perf_counter() - t0
-
-    info = EpisodeInfo(
-        episode_id=out.stem,
-        scene=spec.name,
-        split=spec.split,
-        method=method,
-        seed=spec.seed,
-    )
+    scene_wall = time.perf_counter() - t_start
+    info = EpisodeInfo(episode_id=out.stem, scene=spec.name, split=spec.split, method=method, seed=spec.seed)
     meta = {
         "episode_id": info.episode_id,
         "parent_id": info.parent_id,
@@ -134,89 +299,33 @@ def run_episode(
         "package_version": __version__,
         "git_revision": git_revision(),
         "checkpoints": "",
+        "criteria": criteria.source,
         "schema_version": topics.SCHEMA_VERSION,
         "physics": f"dt={physics.timestep:.6g}s pos_iters={physics.position_iterations} vel_iters={physics.velocity_iterations}",
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out, meta)
-    settle: SettleReport | None = None
+    rec = _Recorder(writer, progress or (lambda stage, status, wall: None))
+    episode = _Episode(spec, method, physics, criteria, rec)
     with writer:
-
-        def rec(topic: str, build: Callable[[], object], t_ns: int) -> None:
-            """Build a message and write it; both count as the recorder's time."""
-            t = time.perf_counter()
-            writer.write_proto(topic, build(), t_ns)
-            clock.recorder_s += time.perf_counter() - t
-
-        def event(stage: str, status: str, start_ns: int, end_ns: int, wall: float, message: str = "") -> None:
-            ev = StageEvent(stage, status, start_ns, end_ns, wall, message)
-            clock.events.append(ev)
-            rec(topics.STAGE, lambda: encode.stage_msg(ev), end_ns)
-            report(stage, status, wall)
-
-        t = time.perf_counter()
-        writer.write_robot_description(build_urdf(), 0)
-        clock.recorder_s += time.perf_counter() - t
-        event("scene", "ok", 0, 0, scene_wall, f"{len(scene.objects)} objects, {len(scene.triplets)} GT triplets, task {scene.task}")
-
-        # ---- capture: build the world, let it settle (recording /tf at 50 Hz), render
-        t0 = time.perf_counter()
-        rng = np.random.default_rng([spec.seed, 4])
-        cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
-        world = World(scene, cam_pose, physics)
-        t_built = time.perf_counter()
-        rec(topics.TF, lambda: foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)
-
-        def tick() -> None:
-            rec(topics.TF, lambda: foxglove.frame_transforms(world.time_ns, tf_frames(world)), world.time_ns)
-
-        tick()
-        settle = world.settle(on_tick=tick)
-        t_settled = time.perf_counter()
-        cap, gt = capture(world, rng, depth_noise=spec.camera.depth_noise)
-        t_rendered = time.perf_counter()
-        ts = cap.stamp_ns
-        rec(topics.CAMERA_CALIBRATION, lambda: foxglove.camera_calibration(ts, CAMERA_FRAME, cap.intrinsics), ts)
-        rec(topics.CAMERA_COLOR, lambda: foxglove.compressed_image(ts, CAMERA_FRAME, cap.rgb, "jpeg"), ts)
-        rec(topics.CAMERA_DEPTH, lambda: foxglove.depth_image(ts, CAMERA_FRAME, cap.depth), ts)
-        rec(topics.SCENE, lambda: encode.scene_msg(scene, world.object_poses()), ts)
-        rec(topics.GT_MRG, lambda: encode.graph_msg(gt_graph(gt)), ts)
-        empty = Box(0.0, 0.0, -1.0, -1.0)
-        request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, empty), gt.boxes.get(scene.task.object, empty))
-        rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
-        msg = (
-            f"settled in {settle.sim_s:.2f} s sim (max motion {settle.max_motion_m * 1000:.2f} mm over the last "
-            f"{settle.window_s} s); wall: build {t_built - t0:.2f} s, settle {t_settled - t_built:.2f} s, "
-            f"render {t_rendered - t_settled:.2f} s"
-        )
-        hidden = [scene.objects[i].name for i in range(len(scene.objects)) if i not in gt.boxes]
-        if hidden:
-            msg += f"; not visible: {', '.join(hidden)}"
-        event("capture", "ok" if settle.settled else "failed", 0, ts, time.perf_counter() - t0, msg)
-
-        # ---- the stages of later versions
-        for stage in STAGES[2:]:
-            event(stage, "not available", ts, ts, 0.0, NOT_AVAILABLE.format(version=__version__))
-
-        total = time.perf_counter() - t_start
+        episode.run(scene, scene_wall)
+        o = episode.outcome
         writer.close(
             {
                 "status": "finished",
-                "stages_ok": ",".join(e.stage for e in clock.events if e.status == "ok"),
-                "stages_not_available": ",".join(e.stage for e in clock.events if e.status == "not available"),
-                "outcome": "not available",
-                "settled": str(settle.settled).lower(),
-                "sim_time_s": f"{world.time_s:.3f}",
-                "wall_time_s": f"{total:.3f}",
-                "recorder_wall_s": f"{clock.recorder_s:.3f}",
+                "stages_ok": ",".join(e.stage for e in rec.events if e.status == "ok"),
+                "stages_not_available": ",".join(e.stage for e in rec.events if e.status == "not available"),
+                "outcome": "not available" if o is None else ("success" if o.success else "failure"),
+                "recognised": "" if o is None else str(o.recognised).lower(),
+                "success": "" if o is None else str(o.success).lower(),
+                "failure_reason": "" if o is None else o.failure_reason,
+                "settled": str(episode.settle.settled).lower() if episode.settle else "",
+                "sim_time_s": f"{episode.world.time_s:.3f}",
+                "wall_time_s": f"{time.perf_counter() - t_start:.3f}",
+                "recorder_wall_s": f"{rec.wall_s:.3f}",
             }
         )
     return EpisodeResult(
-        path=out,
-        info=info,
-        stages=tuple(clock.events),
-        settle=settle,
-        recorder_wall_s=clock.recorder_s,
-        total_wall_s=time.perf_counter() - t_start,
-        status="finished",
+        path=out, info=info, stages=tuple(rec.events), settle=episode.settle, outcome=episode.outcome,
+        recorder_wall_s=rec.wall_s, total_wall_s=time.perf_counter() - t_start, status="finished",
     )

@@ -259,6 +259,30 @@ class Scene:
     task: Triplet
 
 
+#: The fixed list of failure reasons of an episode's outcome ("" on success).
+FAILURE_REASONS: tuple[str, ...] = (
+    "not recognised",
+    "unreachable",
+    "grasp slipped",
+    "dropped",
+    "predicate not met",
+    "physics unstable",
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Stage 8's result: recognised, success, the predicate's measurements and thresholds."""
+
+    relation: Relation
+    recognised: bool
+    success: bool
+    measurements: Mapping[str, float] = field(default_factory=dict)
+    thresholds: Mapping[str, float] = field(default_factory=dict)
+    failure_reason: str = ""  # one of FAILURE_REASONS, "" on success
+    message: str = ""
+
+
 if TYPE_CHECKING:  # pragma: no cover - imports for annotations only
     from mrg_pipeline.scene.library.model import ObjectModel
     from mrg_pipeline.scene.spec import SceneSpec

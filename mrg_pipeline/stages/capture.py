@@ -25,17 +25,20 @@ def mask_box(mask: np.ndarray) -> Box | None:
     return Box(float(cols[0]), float(rows[0]), float(cols[-1]), float(rows[-1]))
 
 
+def _capture_of(world: World, frame, depth: np.ndarray) -> Capture:
+    return Capture(rgb=frame.rgb, depth=depth, intrinsics=world.camera.intrinsics, camera_pose=world.camera.pose, stamp_ns=world.time_ns)
+
+
+def sense(world: World) -> Capture:
+    """Just the sensor frame (no ground truth, no noise): the replay frames during execution."""
+    frame = world.camera.render(world.sim)
+    return _capture_of(world, frame, frame.depth)
+
+
 def capture(world: World, rng: np.random.Generator, depth_noise: bool = False) -> tuple[Capture, GroundTruth]:
     """Render the world's current state; return the sensor capture and its ground truth."""
     frame = world.camera.render(world.sim)
-    depth = add_depth_noise(frame.depth, rng) if depth_noise else frame.depth
-    cap = Capture(
-        rgb=frame.rgb,
-        depth=depth,
-        intrinsics=world.camera.intrinsics,
-        camera_pose=world.camera.pose,
-        stamp_ns=world.time_ns,
-    )
+    cap = _capture_of(world, frame, add_depth_noise(frame.depth, rng) if depth_noise else frame.depth)
     instance = np.full(frame.entity_ids.shape, -1, dtype=np.int16)
     parts = np.zeros(frame.shape_ids.shape, dtype=np.uint8)
     boxes: dict[int, Box] = {}
