@@ -86,9 +86,8 @@ def _body(argv: Sequence[str] | None) -> int:
     parts: list[Path] = []
     server_uri: str | None = None
     keep_alive = []  # with --serve-web the first recording hosts the gRPC server: keep them all
-    if spawn:
-        rr.spawn(connect=False)  # starts a viewer unless one is listening already
     total = sum(ctx.total_messages for _, ctx in opened)
+    blueprint = make_blueprint(opened[0][1], [ctx for _, ctx in opened[1:]])
     bar = tqdm(total=total, unit="msg", desc=PROG, disable=True if args.quiet else None, file=sys.stderr)
     try:
         for i, (reader, ctx) in enumerate(opened):
@@ -106,8 +105,10 @@ def _body(argv: Sequence[str] | None) -> int:
                 else:
                     sinks.append(rr.GrpcSink(server_uri))
             if spawn:
+                if i == 0:
+                    rec.spawn(connect=False)  # starts a viewer unless one is listening already
                 sinks.append(rr.GrpcSink())
-            rec.set_sinks(*sinks, default_blueprint=make_blueprint(ctx))
+            rec.set_sinks(*sinks, default_blueprint=blueprint)
             bar.set_postfix_str(Path(ctx.path).name)
             report = replay(reader, ctx, rec, on_message=lambda _m: bar.update(1))
             if args.serve_web:

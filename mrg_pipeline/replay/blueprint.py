@@ -15,20 +15,13 @@ steps through the pipeline's products (perception all happens at the capture's s
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import rerun as rr
 import rerun.blueprint as rrb
 
 from mrg_pipeline.replay import entities as E
 from mrg_pipeline.replay.load import EpisodeContext
-
-DEFAULT_CAMERA_FRAME = "camera"
-
-
-def camera_frame(ctx: EpisodeContext | None) -> str:
-    """The camera frame of the episode's calibration (``camera`` without one)."""
-    if ctx is not None and ctx.calibration is not None and ctx.calibration.frame_id:
-        return str(ctx.calibration.frame_id)
-    return DEFAULT_CAMERA_FRAME
 
 
 def eye_of(ctx: EpisodeContext | None) -> rrb.EyeControls3D | None:
@@ -42,11 +35,13 @@ def eye_of(ctx: EpisodeContext | None) -> rrb.EyeControls3D | None:
     return rrb.EyeControls3D(position=position, look_target=target, eye_up=(0.0, 0.0, 1.0))
 
 
-def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
-    """The replay blueprint (the same for every episode but for the camera's frame name)."""
-    plane = E.image_plane_frame(camera_frame(ctx))
-    robot = ctx.robot_name if ctx is not None else ""
-    hidden = [f"- {E.ROBOT}/{robot}/collision_geometries/**"] if robot else []  # drawn over the visuals
+def make_blueprint(ctx: EpisodeContext | None = None, others: Sequence[EpisodeContext] = ()) -> rrb.Blueprint:
+    """The replay blueprint. One blueprint serves every recording of the application, so it
+    is made for all the episodes opened together: ``ctx`` (the first, whose scene places the
+    3-D eye) and ``others`` (whose robots' collision geometry is hidden too)."""
+    plane = E.IMAGE_PLANE_FRAME
+    robots = sorted({c.robot_name for c in ([ctx] if ctx is not None else []) + list(others) if c.robot_name})
+    hidden = [f"- {E.ROBOT}/{r}/collision_geometries/**" for r in robots]  # drawn over the visuals
     world = rrb.Spatial3DView(
         name="3-D world",
         origin="/",
@@ -56,6 +51,8 @@ def make_blueprint(ctx: EpisodeContext | None = None) -> rrb.Blueprint:
                                                    axes=rr.ViewCoordinates.RIGHT_HAND_Z_UP, show_axes=False),
         line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
         eye_controls=eye_of(ctx),
+        # URDF primitives are wireframes by default: draw the robot solid
+        defaults=[rr.Boxes3D.from_fields(fill_mode="solid"), rr.Cylinders3D.from_fields(fill_mode="solid")],
     )
     camera = rrb.Spatial2DView(
         name="camera + MRG",

@@ -62,6 +62,6 @@ LOG_REPLAY: Final[str] = "/log/replay"
 LOG_PLAN: Final[str] = "/log/motion"
 
 
-def image_plane_frame(camera_frame: str) -> str:
-    """The frame of the pinhole's image plane (the name Rerun's MCAP importer uses too)."""
-    return f"{camera_frame}_image_plane"
+#: The frame of the pinhole's image plane, child of the episode's camera frame. One name for
+#: every episode, so that one blueprint serves recordings whose camera frames differ.
+IMAGE_PLANE_FRAME: Final[str] = "replay_image_plane"

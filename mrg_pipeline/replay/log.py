@@ -290,7 +290,7 @@ class EpisodeLogger:
     def _set_plane(self, camera_frame: str) -> None:
         if self._plane is not None or not camera_frame:
             return
-        self._plane = E.image_plane_frame(camera_frame)
+        self._plane = E.IMAGE_PLANE_FRAME
         for entity in (E.COLOR, E.DEPTH, E.GT_BOXES, E.PRED_BOXES, E.PRED_EDGES, E.AFFORDANCE_MASK,
                        E.AFFORDANCE_POINTS):
             self.rec.log(entity, rr.CoordinateFrame(self._plane), static=True)
@@ -299,6 +299,9 @@ class EpisodeLogger:
         cal = msg.message
         self._set_plane(cal.frame_id)
         self._at_msg(msg)
+        if not cal.frame_id:
+            self.note("/camera/calibration without a frame_id: no pinhole")
+            return
         k = np.asarray(cal.K, dtype=np.float64).reshape(3, 3)
         self.rec.log(E.CAMERA, rr.Pinhole(
             image_from_camera=k, resolution=[cal.width, cal.height],
