@@ -210,6 +210,17 @@ def test_scoop_dips_to_the_floor_and_wipe_presses_the_surface() -> None:
         wp = {w.name: w for w in waypoints(inputs, GraspVariant())}[name]
         m = wp.tool_pose.matrix()
         f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
-        f = m[:3, 3] + m[:3, :3] @ g.r.T @ (f0 - g.p)
-        assert inputs.floor_height - 0.005 <= f[2] <= inputs.floor_height + 0.011
+        q = m[:3, :3] @ g.r.T  # the held body's rotation from rest
+        f = m[:3, 3] + q @ (f0 - g.p)
+        if rel is Relation.SCOOP:
+            # the head's lowest point (rest: f0_z below the head point; tip ahead of it along
+            # the handle) reaches the floor; the head point itself stays above it
+            tip = inputs.functional_tip or inputs.functional_half_length or 0.025
+            dh = np.asarray(inputs.functional_offset) / np.linalg.norm(inputs.functional_offset)
+            tip_rest = f0 + tip * np.array([dh[0], dh[1], 0.0]) - np.array([0.0, 0.0, f0[2]])
+            low = (m[:3, 3] + q @ (tip_rest - g.p))[2]
+            assert inputs.floor_height - 0.005 <= low <= inputs.floor_height + 0.005
+            assert f[2] > inputs.floor_height
+        else:
+            assert inputs.floor_height - 0.005 <= f[2] <= inputs.floor_height + 0.011
         assert wp.contact

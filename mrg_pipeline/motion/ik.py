@@ -212,6 +212,13 @@ class IKSolver:
         self.configuration.update(self._full(q))
         return self._clearance()
 
+    def min_singular_value(self, q: Sequence[float]) -> float:
+        """Smallest singular value of the tool frame's 6 × 6 Jacobian at ``q`` (rows: linear m/rad,
+        angular rad/rad): ≈ 0.14 at :data:`HOME_Q`, below ~0.03 at a wrist or elbow singularity."""
+        self.configuration.update(self._full(q))
+        jac = self.configuration.get_frame_jacobian(TOOL_SITE, "site")
+        return float(np.linalg.svd(jac, compute_uv=False)[-1])
+
     def solve(self, target: Pose, q_init: Sequence[float] | None = None) -> IKResult:
         """Iterate differential IK from ``q_init`` (default: the nominal posture) to ``target``."""
         s = self.settings

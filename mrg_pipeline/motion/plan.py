@@ -25,6 +25,7 @@ import numpy as np
 from mrg_pipeline.motion.ik import IKResult, IKSolver
 from mrg_pipeline.motion.primitives import GraspVariant, PrimitiveInputs, Waypoint, grasp_variants, waypoints
 from mrg_pipeline.motion.trajectory import (
+    CARTESIAN_STEP_M,
     JointTrajectory,
     PathSegment,
     interpolate_poses,
@@ -46,6 +47,12 @@ class PlanTolerance:
     angle_rad: float = math.radians(3.0)
     clearance_m: float = 0.001
     trajectory_check_stride: int = 5  # check every n-th trajectory sample for clearance
+    #: Largest joint change between consecutive knots of a straight path (1 cm / 3° apart):
+    #: more means the path crosses a singularity and the tool leaves the line between knots.
+    max_joint_step_rad: float = 0.15
+    #: Joint-space waypoints prefer solutions whose tool Jacobian's smallest singular value is
+    #: at least this (≈ 0.14 at the home posture, < 0.03 near a wrist or elbow singularity).
+    min_singular_value: float = 0.04
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,9 @@ class _MemoSolver:
     def forward(self, q: Sequence[float]) -> Pose:
         return self.solver.forward(q)
 
+    def min_singular_value(self, q: Sequence[float]) -> float:
+        return self.solver.min_singular_value(q)
+
     def solve(self, target: Pose, q_init: Sequence[float] | None = None) -> IKResult:
         q = self.nominal_q if q_init is None else tuple(float(v) for v in q_init)
         key = (target.p, target.q, q)
@@ -143,6 +153,46 @@ def _planned(wp: Waypoint, r: IKResult, ok: bool) -> PlannedWaypoint:
     return PlannedWaypoint(wp, r.reached_pose, r.position_error_m, r.angle_error_rad, r.q, r.converged, r.clearance_m, ok)
 
 
+#: Range of the last (tool-roll) joint, from the joint facts.
+_WRIST_LIMIT = 2.67
+
+
+def _seeds(q: tuple[float, ...], nominal: tuple[float, ...], target: Pose) -> list[tuple[float, ...]]:
+    """Warm starts for a joint-space waypoint, in order: ``q`` itself; ``q`` with the last joint
+    turned by ±π (the tool frame's z is that joint's axis, so a grasp turned by π about its
+    approach is the same arm posture with the roll joint half a turn away — a local solver
+    cannot find it by itself); the nominal posture with the base joint turned to the target's
+    azimuth, and its ±π twins; the nominal posture itself."""
+    psi = math.atan2(target.p[1], target.p[0])
+    yawed = (nominal[0] + psi,) + nominal[1:]
+    out: list[tuple[float, ...]] = []
+    for base in (q, yawed):
+        out.append(base)
+        for d in (math.pi, -math.pi):
+            if abs(base[-1] + d) <= _WRIST_LIMIT:
+                out.append(base[:-1] + (base[-1] + d,))
+    out.append(nominal)
+    return out
+
+
+def _solve_waypoint(solver: "_MemoSolver", target: Pose, q: tuple[float, ...], tol: PlanTolerance) -> IKResult:
+    """IK of a joint-space waypoint from the seeds of :func:`_seeds`: the first accepted
+    solution that keeps off singularities (:attr:`PlanTolerance.min_singular_value`), else the
+    first accepted one, else the one nearest the target."""
+    best: IKResult | None = None
+    fallback: IKResult | None = None
+    for seed in _seeds(q, solver.nominal_q, target):
+        r = solver.solve(target, seed)
+        if _accept(r, tol):
+            if solver.min_singular_value(r.q) >= tol.min_singular_value:
+                return r
+            fallback = fallback or r
+        elif best is None or r.position_error_m < best.position_error_m:
+            best = r
+    assert best is not None or fallback is not None
+    return fallback if fallback is not None else best  # type: ignore[return-value]
+
+
 def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance) -> _Attempt:
     q = start_q
     prev_pose = solver.forward(start_q)
@@ -151,7 +201,7 @@ def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float,
     for wp in wps:
         if wp.linear:
             poses = interpolate_poses(prev_pose, wp.tool_pose)
-            results = solve_cartesian_path(solver, poses, q)
+            results = solve_cartesian_path(solver, poses, q, lambda r: _accept(r, tol))
             bad = next((k for k, r in enumerate(results) if not _accept(r, tol)), None)
             if bad is not None or len(results) < len(poses):
                 k = len(results) - 1 if bad is None else bad
@@ -160,14 +210,18 @@ def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float,
                 where = "" if k == len(poses) - 1 else f"straight path, step {k + 1} of {len(poses)}"
                 return _Attempt(tuple(planned), tuple(segments), _describe(wp.name, r, tol, where))
             knots = np.array([q] + [r.q for r in results])
+            jump = np.abs(np.diff(knots, axis=0)).max(axis=1)
+            if jump.max() > tol.max_joint_step_rad:
+                k = int(np.argmax(jump))
+                planned.append(_planned(wp, results[k], False))
+                return _Attempt(tuple(planned), tuple(segments), (
+                    f"waypoint {wp.name!r} (straight path, step {k + 1} of {len(poses)}): a joint turns "
+                    f"{jump[k]:.2f} rad in one {CARTESIAN_STEP_M * 100:.0f} cm step (a wrist singularity on the way; "
+                    f"limit {tol.max_joint_step_rad:.2f} rad)"))
             r = results[-1]
             kind = "linear"
         else:
-            r = solver.solve(wp.tool_pose, q)
-            if not _accept(r, tol):
-                retry = solver.solve(wp.tool_pose, solver.nominal_q)
-                if _accept(retry, tol) or retry.position_error_m < r.position_error_m:
-                    r = retry
+            r = _solve_waypoint(solver, wp.tool_pose, q, tol)
             if not _accept(r, tol):
                 planned.append(_planned(wp, r, False))
                 return _Attempt(tuple(planned), tuple(segments), _describe(wp.name, r, tol))

@@ -75,6 +75,16 @@ MIN_LIFT = 0.08
 CLOSE_DWELL_S = 0.6
 
 SCOOP_PITCH = math.radians(35.0)
+#: Head-down pitches tried for the dip, smallest first (see :func:`scoop`).
+SCOOP_PITCHES = (math.radians(35.0), math.radians(45.0), math.radians(55.0))
+#: The handle's underside below the line through the observed head point (m), and the
+#: clearance it keeps over the target's near rim (m).
+SCOOP_HANDLE_THICKNESS = 0.008
+SCOOP_RIM_CLEARANCE = 0.01
+#: Height of the scoop head's lowest point above the target's observed floor at the dip (m).
+SCOOP_DIP = -0.002
+#: Half length of a scoop head when unobserved (m).
+DEFAULT_HEAD_HALF_LENGTH = 0.025
 POUR_ANGLE = math.radians(110.0)
 DUMP_ANGLE = math.radians(120.0)
 #: Height of the held contents centre over the target's top while flipped (m).
@@ -108,6 +118,10 @@ class PrimitiveInputs:
       opening centre, wiping surface centre, plate/pan contents centre) minus ``grasp_point``.
     * ``functional_half_width``: half extent of the functional part across the grasp axis
       (knife: blade half-height); 0 = unknown (a default is used).
+    * ``functional_half_length``: half extent of the functional part along the grasp axis
+      (spoon head, blade length); 0 = unknown.
+    * ``functional_tip``: horizontal distance along the grasp axis from the functional point
+      to the part's far end (spoon tip, blade tip); 0 = unknown (``functional_half_length``).
     * ``edge_direction``: for blades, the horizontal direction from the blade's centre to its
       edge at rest (``None``: the part of ``functional_offset`` across the grasp axis).
     * ``held_center``: footprint centre of the held body (needed for rim grasps).
@@ -125,6 +139,8 @@ class PrimitiveInputs:
     target_opening_radius: float = 0.0
     functional_offset: Vec3 = (0.0, 0.0, 0.0)
     functional_half_width: float = 0.0
+    functional_half_length: float = 0.0
+    functional_tip: float = 0.0
     edge_direction: Vec3 | None = None
     held_center: Vec3 | None = None
     held_opening_radius: float = 0.0
@@ -301,28 +317,73 @@ def _directions(e: np.ndarray) -> list[np.ndarray]:
 # --------------------------------------------------------------------------------------------
 
 
+def _yaw_to(d_from: np.ndarray, d_to: np.ndarray) -> np.ndarray:
+    """The rotation about world z that turns horizontal direction ``d_from`` into ``d_to``."""
+    a, b = _unit(_horizontal(d_from)), _unit(_horizontal(d_to))
+    return rot(_Z, math.atan2(float(np.cross(a, b)[2]), float(a @ b)))
+
+
+def _tool_directions(e: np.ndarray, dh: np.ndarray) -> list[np.ndarray]:
+    """Horizontal directions to turn a held tool's handle→head direction ``dh`` into, in order of
+    preference: the head pointing away from the arm's base at the effect point ``e`` (the hand
+    then stays nearer the base and a head-down pitch tilts the approach back toward the base,
+    away from the wrist singularity), ±45° from it, and the tool's own direction at rest."""
+    r = _unit(_horizontal(e), np.array([1.0, 0.0, 0.0]))
+    out = [r, rot(_Z, math.radians(45)) @ r, rot(_Z, -math.radians(45)) @ r, _unit(_horizontal(dh))]
+    return out
+
+
 def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the scooping tool, dip its head (pitched 35° down) into the target's contents,
-    sweep it along the handle direction across the middle of the opening while levelling it,
-    lift it level above the rim and hold 1 s."""
+    """Grasp the scooping tool, lift it, turn it about the vertical so its head points along
+    ``variant.action``'s direction (:func:`_tool_directions`: by default away from the base)
+    and pitch the head down; dip it into the contents just short of the opening's centre,
+    drag it toward the far side while easing the pitch and rising a little (the head's bowl
+    runs under the beads), then lift it out while levelling it, and hold 1 s above the rim.
+
+    Heights are those of the head's *lowest* point: at rest the head lies on the table, so its
+    lowest point is ``f0_z`` below the observed head point, and pitched by θ about a horizontal
+    axis through that point it drops a further ``hl·sin θ`` (``hl`` the head's half length).
+    The pitch is the smallest of :data:`SCOOP_PITCHES` for which the handle, which rises from
+    the head toward the hand at that angle, passes the near rim with :data:`SCOOP_RIM_CLEARANCE`
+    (a flat spoon cannot be levelled at the bottom of a deep bowl)."""
     g = grasp_frame(inputs, variant)
     lift = _lift_height(inputs)
     f0 = _functional(inputs)
     e = np.asarray(inputs.effect_point, float)
-    dh = _handle_direction(inputs)
-    n = np.cross(_Z, dh)
-    span = 0.4 * max(inputs.target_opening_radius, 0.03)
-    start, end = e - span * dh, e + span * dh
-    above = inputs.rim_height + 0.04
-    dip_z = inputs.floor_height + 0.01
-    down, half = rot(n, SCOOP_PITCH), rot(n, SCOOP_PITCH / 3)
-    eye = np.eye(3)
+    dh0 = _handle_direction(inputs)
+    d = _tool_directions(e, dh0)[variant.action % 4]
+    yaw = _yaw_to(dh0, d)
+    n = np.cross(_Z, d)
+    r = max(inputs.target_opening_radius, 0.03)
+    hl = inputs.functional_tip or inputs.functional_half_length or DEFAULT_HEAD_HALF_LENGTH
+    rim, floor = inputs.rim_height, inputs.floor_height
+
+    def drop(theta: float) -> float:  # observed head point above the head's lowest point
+        return hl * math.sin(theta) + f0[2] * math.cos(theta)
+
+    def handle_clear(theta: float, a: float, low: float) -> bool:
+        # head point at e + a·d, lowest point at ``low``; the near rim is r + a behind it
+        return low + drop(theta) + (r + a) * math.tan(theta) - SCOOP_HANDLE_THICKNESS >= rim + SCOOP_RIM_CLEARANCE
+
+    a_dip, a_end = -0.2 * r, 0.3 * r
+    low_dip = floor + SCOOP_DIP
+    low_end = low_dip + 0.004
+    theta = next((t for t in SCOOP_PITCHES if handle_clear(t, a_dip, low_dip)), SCOOP_PITCHES[-1])
+    theta_end = next((t for t in sorted(SCOOP_PITCHES + (theta * 0.6,)) if t <= theta and handle_clear(t, a_end, low_end)), theta)
+
+    def at(a: float, low: float, th: float) -> np.ndarray:
+        p = e + a * d
+        return np.array([p[0], p[1], low + drop(th)])
+
+    pitch = lambda th: rot(n, th) @ yaw  # noqa: E731
+    above = rim + 0.02
     return _grasp_phase(inputs, g, lift) + [
-        Waypoint("transport", carry(g, eye, f0, np.array([start[0], start[1], lift + f0[2]]))),
-        Waypoint("over", carry(g, down, f0, np.array([start[0], start[1], above]))),
-        Waypoint("dip", carry(g, down, f0, np.array([start[0], start[1], dip_z])), linear=True, contact=True),
-        Waypoint("sweep", carry(g, half, f0, np.array([end[0], end[1], dip_z + 0.005])), linear=True, contact=True),
-        Waypoint("scoop_lift", carry(g, eye, f0, np.array([end[0], end[1], above + 0.02])), dwell_s=1.0, linear=True),
+        Waypoint("transport", carry(g, yaw, f0, np.array([e[0], e[1], max(lift + f0[2], rim + 0.04 + drop(theta))]) - 0.0 * d)),
+        Waypoint("over", carry(g, pitch(theta), f0, at(a_dip, above, theta))),
+        Waypoint("dip", carry(g, pitch(theta), f0, at(a_dip, low_dip, theta)), linear=True, contact=True),
+        Waypoint("sweep", carry(g, pitch(theta_end), f0, at(a_end, low_end, theta_end)), linear=True, contact=True),
+        Waypoint("scoop_up", carry(g, pitch(theta_end * 0.5), f0, at(0.45 * r, floor + 0.5 * (rim - floor), theta_end * 0.5)), linear=True, contact=True),
+        Waypoint("scoop_lift", carry(g, yaw, f0, at(0.3 * r, rim + 0.03, 0.0)), dwell_s=1.0, linear=True),
     ]
 
 
@@ -468,7 +529,7 @@ PRIMITIVES: dict[Relation, Primitive] = {
 
 #: Number of relation-specific action alternatives.
 ACTION_VARIANTS: dict[Relation, int] = {
-    Relation.SCOOP: 1,
+    Relation.SCOOP: 4,
     Relation.POUR: 4,
     Relation.CUT: 3,
     Relation.CONTAIN: 1,
@@ -484,8 +545,8 @@ def grasp_variants(inputs: PrimitiveInputs) -> tuple[GraspVariant, ...]:
     tilts = [(0.0, "x"), (math.radians(25), "x"), (math.radians(25), "y"), (math.radians(45), "x"), (math.radians(45), "y")]
     if float(np.hypot(*inputs.grasp_point[:2])) > 0.45:
         tilts = tilts[1:] + tilts[:1]
-    if inputs.relation in (Relation.POUR, Relation.DUMP):  # pre-tilt against the turn
-        tilts += [(-math.radians(45), "x"), (-math.radians(45), "y")]
+    if inputs.relation in (Relation.POUR, Relation.DUMP, Relation.SCOOP, Relation.CUT):  # pre-tilt against the turn
+        tilts += [(-math.radians(25), "x"), (-math.radians(25), "y"), (-math.radians(45), "x"), (-math.radians(45), "y")]
     out = []
     for action in range(ACTION_VARIANTS[inputs.relation]):
         for tilt, axis in tilts:

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
@@ -243,18 +243,26 @@ class PoseSolver(Protocol):
     def solve(self, target: Pose, q_init: Sequence[float] | None = None) -> IKResult: ...
 
 
-def solve_cartesian_path(solver: PoseSolver, poses: Sequence[Pose], q_start: Sequence[float]) -> list[IKResult]:
+def solve_cartesian_path(
+    solver: PoseSolver,
+    poses: Sequence[Pose],
+    q_start: Sequence[float],
+    accept: Callable[[IKResult], bool] | None = None,
+) -> list[IKResult]:
     """IK of each pose in turn, each warm-started from the previous solution.
 
     Stops early (the returned list is shorter than ``poses``) after the first pose whose
-    solve did not converge; that result is the last one returned.
+    result is not accepted; that result is the last one returned. ``accept`` defaults to the
+    solver's own convergence (1 mm / 0.5°); the planner passes its acceptance tolerance
+    (5 mm / 3°), so a pose the IK stalled on a millimetre short of is not a dead end.
     """
+    ok = (lambda r: r.converged) if accept is None else accept
     out: list[IKResult] = []
     q = tuple(float(v) for v in q_start)
     for pose in poses:
         r = solver.solve(pose, q)
         out.append(r)
-        if not r.converged:
+        if not ok(r):
             break
         q = r.q
     return out

@@ -33,6 +33,10 @@ class PhysicsConfig:
     velocity_iterations: int = 2
     table_friction: float = 1.0
     enhanced_determinism: bool = True
+    #: PhysX starts generating contacts within this distance of a shape (SAPIEN's default is
+    #: 1 cm). With 1 cm, a held spoon near a bowl's rim got a spurious contact impulse that
+    #: spun it at 600 rad/s in one step; 3 mm keeps contacts physical at our speeds.
+    contact_offset: float = 0.003
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,7 @@ class World:
         self.scene = scene
         self.physics = physics
         sapien.physx.set_scene_config(enable_enhanced_determinism=physics.enhanced_determinism)
+        sapien.physx.set_shape_config(contact_offset=physics.contact_offset, rest_offset=0.0)
         sapien.physx.set_body_config(
             solver_position_iterations=physics.position_iterations,
             solver_velocity_iterations=physics.velocity_iterations,

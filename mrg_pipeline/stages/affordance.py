@@ -33,7 +33,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   effect region); the offset from the grasp point to the functional part's centroid and that
   part's half width across the grasp axis; the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table) and rim radius (half its ``pour`` region's
-  horizontal extent, for held containers).
+  horizontal extent, for held containers); the functional part's half length along the grasp
+  axis (horizontal).
 """
 
 from __future__ import annotations
@@ -99,6 +100,8 @@ class AffordancePoints:
     target_radius: float
     functional_offset: tuple[float, float, float]  # grasp point → functional part centroid
     functional_half_width: float
+    functional_half_length: float  # half the functional part's horizontal extent along the grasp axis
+    functional_tip: float  # horizontal distance along the grasp axis from the part's centroid to its far end
     held_center: tuple[float, float, float]
     held_opening_radius: float
     point_choice: str
@@ -210,6 +213,10 @@ def affordance_points(
     across = np.cross([0.0, 0.0, 1.0], axis)
     across = across / (np.linalg.norm(across) or 1.0)
     half_width = float(np.ptp(f_pts @ across) / 2) if len(f_pts) else 0.0
+    along = np.array([axis[0], axis[1], 0.0])
+    along = along / (np.linalg.norm(along) or 1.0)
+    half_length = float(np.ptp(f_pts @ along) / 2) if len(f_pts) else 0.0
+    tip = float((f_pts @ along).max() - f_pts.mean(axis=0) @ along) if len(f_pts) else 0.0
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _points(grasped, grasped.labels == AFFORDANCES.index("pour"), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
@@ -237,6 +244,8 @@ def affordance_points(
         target_radius=radius,
         functional_offset=tuple(float(x) for x in offset),
         functional_half_width=half_width,
+        functional_half_length=half_length,
+        functional_tip=tip,
         held_center=tuple(float(x) for x in held_center),
         held_opening_radius=held_opening,
         point_choice=choice,

@@ -28,6 +28,8 @@ def primitive_inputs(points: AffordancePoints) -> PrimitiveInputs:
         target_opening_radius=points.target_radius,
         functional_offset=points.functional_offset,
         functional_half_width=points.functional_half_width,
+        functional_half_length=points.functional_half_length,
+        functional_tip=points.functional_tip,
         held_center=points.held_center,
         held_opening_radius=points.held_opening_radius,
     )

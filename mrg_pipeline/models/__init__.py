@@ -1,0 +1,1 @@
+"""Perception models trained by the project itself: box ops, backbone, RPN, AR-Net, data, training."""
