@@ -139,7 +139,7 @@ class _Episode:
         self.outcome: Outcome | None = None
 
     def run(self, scene: Scene, scene_wall: float) -> None:
-        rec, spec = self.rec, self.spec
+        rec = self.rec
         rec.writer.write_robot_description(build_urdf(), 0)
         rec.event("scene", "ok", 0, 0, scene_wall, f"{len(scene.objects)} objects, {len(scene.triplets)} GT triplets, task {scene.task}")
         cap, gt, world = self._capture(scene)

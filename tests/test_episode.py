@@ -5,7 +5,6 @@ Marked slow: each episode builds and settles a real SAPIEN world and renders (â‰
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -18,6 +17,7 @@ from mrg_pipeline.episode import STAGES, run_episode
 from mrg_pipeline.record import topics
 from mrg_pipeline.record.reader import EpisodeReader
 from mrg_pipeline.scene.spec import load_scene
+from rerun_cli import run_rerun
 
 pytestmark = pytest.mark.slow
 
@@ -113,12 +113,9 @@ def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path):
 
 
 def test_rerun_checks_converts_and_verifies_a_real_episode(two_runs, tmp_path):
-    rerun = Path(sys.executable).with_name("rerun")
-    env = dict(os.environ, RUST_LOG="warn")
-    check = subprocess.run([str(rerun), "mcap", "check", str(two_runs[0].path)], capture_output=True, text=True, env=env, timeout=120)
-    assert check.returncode == 0, check.stderr
+    check = run_rerun("mcap", "check", str(two_runs[0].path))
     rows = [line.split() for line in check.stdout.splitlines() if line.strip().split()[-2:-1] and line.split()[0] in ("ok", "error", "warn")]
     assert {r[3] for r in rows} == PRODUCED_TOPICS and all(r[0] == "ok" for r in rows), check.stdout
     rrd = tmp_path / "x.rrd"
-    subprocess.run([str(rerun), "mcap", "convert", str(two_runs[0].path), "-o", str(rrd)], check=True, env=env, timeout=120, capture_output=True)
-    subprocess.run([str(rerun), "rrd", "verify", str(rrd)], check=True, env=env, timeout=120, capture_output=True)
+    run_rerun("mcap", "convert", str(two_runs[0].path), "-o", str(rrd))
+    run_rerun("rrd", "verify", str(rrd))

@@ -7,47 +7,17 @@ Checks ``rerun mcap check``, ``rerun mcap convert``, ``rerun rrd verify`` and, w
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from mrg_pipeline.record.synthetic import CAMERA_FRAME, write_synthetic_episode
+from rerun_cli import entities, run_rerun
 
 
-def _rerun_binary() -> str | None:
-    found = shutil.which("rerun")
-    if found:
-        return found
-    beside = Path(sys.executable).with_name("rerun")
-    return str(beside) if beside.exists() else None
-
-
-RERUN = _rerun_binary()
-pytestmark = pytest.mark.skipif(RERUN is None, reason="the rerun CLI (rerun-sdk) is not installed")
-_CHUNK_LINE = re.compile(r"^Chunk\(\S+\) with \d+ rows \([^)]*\) - (\S+) - data columns: \[(.*)\]$")
-
-
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    assert RERUN is not None
-    env = dict(os.environ, RUST_LOG="warn")
-    proc = subprocess.run([RERUN, *args], capture_output=True, text=True, timeout=120, env=env)
-    assert proc.returncode == 0, f"rerun {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}"
-    return proc
-
-
-def _entities(rrd: Path) -> dict[str, set[str]]:
-    """Entity path → the data columns of its chunks, from ``rerun rrd print``."""
-    out: dict[str, set[str]] = {}
-    for line in _run("rrd", "print", str(rrd)).stdout.splitlines():
-        match = _CHUNK_LINE.match(line.strip())
-        if match:
-            out.setdefault(match.group(1), set()).update(match.group(2).split())
-    return out
+_run = run_rerun
+_entities = entities
 
 
 def _cells(rrd: Path, entity: str) -> str:

@@ -9,15 +9,12 @@ and log helpers (sections below, one per module).
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun_cli
 
 from mrg_pipeline.cli.replay import main
 from mrg_pipeline.record import topics
@@ -33,32 +30,10 @@ from mrg_pipeline.replay.log import _paste, recording_id_for, replay_file, tool_
 from mrg_pipeline.replay.meshes import fallback_box, object_meshes, vertex_normals
 
 
-def _rerun_binary() -> str | None:
-    beside = Path(sys.executable).with_name("rerun")
-    return str(beside) if beside.exists() else shutil.which("rerun")
-
-
-RERUN = _rerun_binary()
-needs_rerun = pytest.mark.skipif(RERUN is None, reason="the rerun CLI (rerun-sdk) is not installed")
-_CHUNK_LINE = re.compile(r"^Chunk\(\S+\) with \d+ rows \([^)]*\) - (\S+) - data columns: \[(.*)\]$")
+RERUN = rerun_cli.RERUN
 _STORE = re.compile(r'StoreId\(\s*Recording,\s*"([^"]+)",\s*"([^"]+)",?\s*\)', re.S)
-
-
-def _rerun(*args: str) -> subprocess.CompletedProcess[str]:
-    assert RERUN is not None
-    proc = subprocess.run([RERUN, *args], capture_output=True, text=True, timeout=60,
-                          env=dict(os.environ, RUST_LOG="warn"))
-    assert proc.returncode == 0, f"rerun {' '.join(args)}:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}"
-    return proc
-
-
-def _entities(rrd: Path) -> dict[str, set[str]]:
-    out: dict[str, set[str]] = {}
-    for line in _rerun("rrd", "print", str(rrd)).stdout.splitlines():
-        match = _CHUNK_LINE.match(line.strip())
-        if match:
-            out.setdefault(match.group(1), set()).update(match.group(2).split())
-    return out
+_rerun = rerun_cli.run_rerun
+_entities = rerun_cli.entities
 
 
 def _recordings(rrd: Path) -> set[str]:
@@ -80,12 +55,10 @@ def saved(episode: Path) -> Path:
 # -- mrg-replay end to end ------------------------------------------------------------------
 
 
-@needs_rerun
 def test_saved_rrd_passes_rrd_verify(saved: Path) -> None:
     _rerun("rrd", "verify", str(saved))
 
 
-@needs_rerun
 def test_rrd_print_lists_the_expected_entities(saved: Path) -> None:
     ent = _entities(saved)
     expect = {
@@ -123,14 +96,12 @@ def test_rrd_print_lists_the_expected_entities(saved: Path) -> None:
         assert columns <= ent[entity], (entity, ent[entity])
 
 
-@needs_rerun
 def test_timelines_are_sim_time_and_stage(saved: Path) -> None:
     out = _rerun("rrd", "print", "-vvv", "--entity", E.LOG_STAGES, str(saved)).stdout
     assert E.TIMELINE_SIM in out and E.TIMELINE_STAGE in out
     assert "log_time" not in out and "1970" not in out
 
 
-@needs_rerun
 def test_blueprint_is_a_valid_rbl(tmp_path: Path, episode: Path) -> None:
     _, ctx = open_episode(episode)
     rbl = tmp_path / "replay.rbl"
@@ -143,7 +114,6 @@ def test_blueprint_is_a_valid_rbl(tmp_path: Path, episode: Path) -> None:
         assert kind in views, kind
 
 
-@needs_rerun
 def test_several_files_give_several_recordings(tmp_path: Path) -> None:
     a = write_synthetic_episode(tmp_path / "a.mcap", steps=20, image_every=10, seed=1).path
     b = write_synthetic_episode(tmp_path / "b.mcap", steps=20, image_every=10, seed=2,
@@ -155,7 +125,6 @@ def test_several_files_give_several_recordings(tmp_path: Path) -> None:
     assert ids == {recording_id_for(open_episode(a)[1]), recording_id_for(open_episode(b)[1])}
 
 
-@needs_rerun
 def test_a_cut_file_replays_what_it_holds_and_says_partial(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     full = write_synthetic_episode(tmp_path / "long.mcap", steps=400, image_every=25).path
     data = full.read_bytes()
@@ -188,7 +157,6 @@ def test_a_file_that_is_not_mcap_is_one_line(tmp_path: Path, capsys: pytest.Capt
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
-@needs_rerun
 def test_an_episode_with_few_topics_replays(tmp_path: Path) -> None:
     from mrg_pipeline.record import foxglove as fx
     from mrg_pipeline.types import Pose
@@ -295,10 +263,8 @@ def test_object_meshes_rebuild_a_library_object_or_say_why() -> None:
     assert parts == [] and why
     centre, half = fallback_box(bad)
     assert np.allclose(centre, [0, 0, 0.05]) and np.allclose(half, [0.05, 0.05, 0.05])
-    try:
-        from mrg_pipeline.scene.library.categories import get_category, make_instance
-    except ImportError:
-        pytest.skip("object library not importable")
+    from mrg_pipeline.scene.library import make_instance
+
     model = make_instance("cup", "seen", np.random.default_rng(3))
     obj = mrg_pb2.SceneObject(name="cup_0", category="cup", split="seen")
     for key, value in model.params.items():

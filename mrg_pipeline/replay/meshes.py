@@ -10,7 +10,7 @@ draws a box of the object's footprint and height instead.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -50,20 +50,10 @@ def _rgba8(color: Any) -> tuple[int, int, int, int]:
     return tuple(int(round(min(max(x, 0.0), 255.0))) for x in c[:4])  # type: ignore[return-value]
 
 
-def _library_make_instance() -> Callable[..., Any]:
-    try:
-        from mrg_pipeline.scene.library import make_instance  # type: ignore[attr-defined]
-    except ImportError:
-        from mrg_pipeline.scene.library.categories import make_instance
-    return make_instance
-
-
 def object_meshes(obj: mrg_pb2.SceneObject) -> tuple[list[PartMesh], str]:
     """The parts of ``obj`` rebuilt by the library, or ``([], why)`` when that fails."""
-    try:
-        make_instance = _library_make_instance()
-    except Exception as err:  # the library is another module; never let it stop a replay
-        return [], f"object library unavailable ({type(err).__name__}: {err})"
+    from mrg_pipeline.scene.library import make_instance
+
     overrides: dict[str, Any] = dict(obj.params)
     overrides.update(obj.text_params)
     try:

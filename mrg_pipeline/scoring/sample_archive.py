@@ -157,3 +157,43 @@ def downscale_episode(
     info = {"downscaled_from": Path(source).name,
             "downscale": f"color x{color_scale:g} jpeg q{jpeg_quality}, depth 1/{depth_factor}"}
     return rewrite_episode(source, dest, smaller, info=info)
+
+
+#: The scenes × methods of ``episodes/archive``: one scene per split and task relation mix.
+ARCHIVE_SCENES = ("kitchen-demo", "paper-seen-08", "paper-intra-02", "paper-inter-03")
+ARCHIVE_METHODS = ("oracle", "arnet")
+
+
+def build_archive(out_dir: Path, scenes=ARCHIVE_SCENES, methods=ARCHIVE_METHODS) -> list[DownscaledEpisode]:
+    """Run every scene × method with ``mrg-run``'s runner and keep a downscaled copy of each."""
+    import tempfile
+
+    from tqdm import tqdm
+
+    from mrg_pipeline.episode import run_episode
+    from mrg_pipeline.scene.spec import load_scene
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for scene in tqdm([(s, m) for s in scenes for m in methods], desc="archive episodes"):
+            name = f"{scene[0]}_{scene[1]}"
+            full = run_episode(load_scene(scene[0]), scene[1], Path(tmp) / f"{name}.mcap").path
+            written.append(downscale_episode(full, out_dir / f"{name}.mcap"))
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mrg_pipeline.scoring.sample_archive [--out episodes/archive]``."""
+    import argparse
+
+    p = argparse.ArgumentParser(description="Build the sample archive of small real episodes for mrg-score.")
+    p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[2] / "episodes" / "archive")
+    args = p.parse_args(argv)
+    for ep in build_archive(args.out):
+        print(f"{ep.path.name}: {ep.size / 1024:.0f} KiB (from {ep.source_size / 1024:.0f} KiB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
