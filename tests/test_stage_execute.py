@@ -31,7 +31,6 @@ KNOWN_FAILURES = {
     "scoop": "the spoon head rides over the bead layer: 0 beads on the head",
     "pour": "the cup held by a rim pinch falls out while tilting",
     "cut": "the knife slips in the grasp during the press",
-    "contain": "the apple drops from the grasp",
     "wipe": "the stroke waypoint is unreachable (table clearance)",
     "dump": "the pan drops while flipping",
 }
@@ -58,7 +57,7 @@ def test_same_scene_twice_gives_the_same_trajectory_and_outcome(tmp_path: Path) 
     assert a.outcome == b.outcome
 
 
-def test_hold_window_spans_closed_to_reopened() -> None:
+def test_hold_window_spans_closed_to_release() -> None:
     q0 = np.asarray(HOME_Q)
     segs = [
         PathSegment("close", np.array([q0, q0]), 0.6, 0.0),
@@ -68,5 +67,8 @@ def test_hold_window_spans_closed_to_reopened() -> None:
     traj = time_parameterise(q0, segs, GRIPPER_MAX_OPENING, tuple(f"j{i}" for i in range(6)), np.ones(6))
     closed, reopened = _hold_window(traj)
     assert traj.gripper[int(round(closed * traj.rate_hz))] == 0.0
-    assert traj.gripper[int(round(reopened * traj.rate_hz))] >= 0.5 * GRIPPER_MAX_OPENING
+    k = int(round(reopened * traj.rate_hz))
+    # ends where the opening target starts rising (the release), not at half open
+    assert traj.gripper[k] > 0.0 and traj.gripper[k - 1] == 0.0
+    assert traj.gripper[k] < 0.5 * GRIPPER_MAX_OPENING
     assert closed < reopened

@@ -63,6 +63,12 @@ GripperAction = Literal["open", "close", "hold"]
 GRASP_DEPTH = 0.005
 #: Lowest tool-frame height of a grasp (m): fingertips (1 cm beyond the tool frame) 3 mm up.
 MIN_GRASP_Z = 0.013
+#: The pads' middle beyond the tool frame, toward the wrist (m): they span 25 mm behind it to
+#: 10 mm beyond it along the approach (robot_description.PAD_Z, tool frame at 0.130).
+PAD_MID = 0.0075
+#: A tilted approach raises the tool frame by this × sin(tilt) (m): the pads' corners, 10 mm
+#: to each side of the tool axis, dip below the fingertips' centre.
+TILT_RAISE = 0.012
 #: Tool frame below the rim for a rim grasp (m).
 RIM_GRASP_DEPTH = 0.015
 #: Distance of the pre-grasp pose back along the approach (m).
@@ -144,6 +150,7 @@ class PrimitiveInputs:
     edge_direction: Vec3 | None = None
     held_center: Vec3 | None = None
     held_opening_radius: float = 0.0
+    grasp_part: str = "grasp"
 
     @property
     def rim_height(self) -> float:
@@ -241,7 +248,13 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
     a = _unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
     psi = math.atan2(g[1], g[0])
     natural = np.array([math.sin(psi), -math.cos(psi), 0.0])
-    if abs(a[2]) < math.cos(math.radians(45.0)):
+    if inputs.grasp_part == "body":
+        # a food: across its axis (any horizontal direction for a round one), pads centred on
+        # its middle height, where a round or lying body is widest
+        ah = _horizontal(a)
+        x = _unit(np.cross(_Z, ah)) if np.linalg.norm(ah) > 0.5 else natural
+        p = np.array([g[0], g[1], max(0.5 * inputs.held_height - PAD_MID, MIN_GRASP_Z)])
+    elif abs(a[2]) < math.cos(math.radians(45.0)):
         x = _unit(np.cross(_Z, _horizontal(a)))
         p = np.array([g[0], g[1], max(g[2] - GRASP_DEPTH, MIN_GRASP_Z)])
     else:
@@ -258,6 +271,7 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
     if variant.flip:
         r = r @ rot(np.array([0.0, 0.0, 1.0]), math.pi)
     if variant.tilt_rad:
+        p[2] += TILT_RAISE * abs(math.sin(variant.tilt_rad))  # the fingers' lower corners dip
         u = r[:, 0] if variant.tilt_axis == "x" else r[:, 1]
         outward = _unit(_horizontal(p), np.array([1.0, 0.0, 0.0]))
         tilted = rot(u, variant.tilt_rad) @ r
@@ -492,19 +506,67 @@ def wipe(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     ]
 
 
+#: An item whose half length exceeds this fraction of the target's opening radius does not
+#: fit lying down: it is stood upright and lowered in end first (a utensil stands in a cup).
+CONTAIN_LYING_FIT = 0.8
+#: Pitches of an item stood up for a narrow opening, most upright first (rad).
+CONTAIN_PITCHES = (math.radians(90.0), math.radians(60.0))
+
+
 def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
     """Grasp the item, carry it over the container, lower it straight down until its bottom is
     1 cm above the container's floor (or, if the fingers would not fit through the opening,
-    until the fingertips are 1 cm above the rim), release, retreat 10 cm up."""
+    until the fingertips are 1 cm above the rim), release, retreat 10 cm up.
+
+    An item longer than the opening (``functional_half_length``, its half extent along the
+    grasp axis, over :data:`CONTAIN_LYING_FIT` × the opening radius) is turned upright first:
+    the hand pitches 90° about the closing direction (tool x) so that the item's axis is
+    vertical, its centre (``grasp_point + functional_offset``) goes over the opening's centre,
+    and it is lowered until its lower end is 1 cm above the floor or the fingers, now closing
+    horizontally, are 1.5 cm above the rim; released there, it drops in end first.
+    ``variant.action`` picks the alternative: the preferred way (lying if it fits, else
+    upright), then the others (upright with either end down, lying)."""
     g = grasp_frame(inputs, variant)
     rim = inputs.rim_height
     lift = max(MIN_LIFT, rim + CLEARANCE)
     e = np.asarray(inputs.effect_point, float)
     gp = g.p
-    bottom = inputs.floor_height + 0.01
-    if inputs.target_opening_radius < 0.07:
-        bottom = max(bottom, rim + 0.02 - gp[2])
     eye = np.eye(3)
+    hl = inputs.functional_half_length
+    r_open = inputs.target_opening_radius
+    lying_fits = not (hl > 0 and r_open > 0 and hl > CONTAIN_LYING_FIT * r_open)
+    n_modes = 2 * len(CONTAIN_PITCHES) + 1
+    mode = variant.action % n_modes if not lying_fits else (variant.action + n_modes - 1) % n_modes
+    if mode < n_modes - 1:  # upright: pitch CONTAIN_PITCHES[mode // 2], either end down
+        phi = CONTAIN_PITCHES[mode // 2]
+        sign = 1.0 if mode % 2 == 0 else -1.0
+        c = _functional(inputs)
+        c = np.array([c[0], c[1], 0.5 * inputs.held_height])  # on the item's axis
+        q = rot(g.r[:, 0], sign * phi)
+        outward = _unit(_horizontal(e), np.array([1.0, 0.0, 0.0]))
+        if (q @ g.r[:, 2]) @ outward < 0:  # approach turned outward first, the other end next
+            q = rot(g.r[:, 0], -sign * phi)
+        axis = _unit(q @ _horizontal(np.asarray(inputs.grasp_axis, float)), np.array([1.0, 0.0, 0.0]))
+        if axis[2] < 0:
+            axis = -axis  # from the lower end up
+        tool_rel = q @ (gp - c)  # the tool frame relative to the item's centre
+        sin_phi = max(math.sin(phi), 0.2)
+        # the axis crosses the rim's plane over the opening's centre, the centre a distance s
+        # up the axis from there: the lower end 1 cm over the floor, the fingers over the rim
+        s_axis = max(hl - (rim - inputs.floor_height - 0.01) / sin_phi, (0.027 - tool_rel[2]) / sin_phi)
+        centre = np.array([e[0], e[1], rim]) + s_axis * axis
+        raise_z = 0.03 + max(hl - s_axis, 0.0) * sin_phi
+        up = carry(g, q, c, centre + raise_z * _Z)
+        down = carry(g, q, c, centre)
+        return _grasp_phase(inputs, g, max(lift, hl + 0.02)) + [
+            Waypoint("transport", up),
+            Waypoint("lower", down, linear=True),
+            Waypoint("release", down, "open", dwell_s=CLOSE_DWELL_S),
+            Waypoint("retreat", pose_of(q @ g.r, np.asarray(down.p) + PRE_GRASP * _Z), linear=True),
+        ]
+    bottom = inputs.floor_height + 0.01
+    if r_open < 0.07:
+        bottom = max(bottom, rim + 0.02 - gp[2])
     over = np.array([e[0], e[1], gp[2] + lift])
     low = np.array([e[0], e[1], gp[2] + bottom])
     return _grasp_phase(inputs, g, lift) + [
@@ -532,7 +594,7 @@ ACTION_VARIANTS: dict[Relation, int] = {
     Relation.SCOOP: 4,
     Relation.POUR: 4,
     Relation.CUT: 3,
-    Relation.CONTAIN: 1,
+    Relation.CONTAIN: 5,
     Relation.WIPE: 4,
     Relation.DUMP: 4,
 }

@@ -68,6 +68,11 @@ ARM_DRIVE: tuple[DriveGains, ...] = tuple(
 #: Finger drives (DESIGN §4: stiffness 5000 with a 20 N limit held a 12 mm spoon handle).
 FINGER_DRIVE = DriveGains(stiffness=5000.0, damping=100.0, force_limit=FINGER_EFFORT)
 
+#: Squeeze of each pad on a held body with the coupled gripper (N), under the drive's limit.
+GRIP_FORCE = 18.0
+#: Centring gain of the coupled gripper (see :meth:`Robot.set_gripper_target`).
+COUPLING = 0.5
+
 #: Friction (static, dynamic) and restitution of the finger pads, and of the other robot links.
 FINGER_MATERIAL: tuple[float, float, float] = (1.0, 1.0, 0.0)
 LINK_MATERIAL: tuple[float, float, float] = (0.5, 0.5, 0.0)
@@ -169,10 +174,27 @@ class Robot:
             joint.set_drive_target(float(target))
             joint.set_drive_velocity_target(float(v))
 
-    def set_gripper_target(self, opening_m: float) -> None:
-        """Set the target opening (m, pad to pad), clipped to ``gripper_opening_limits``."""
-        for joint, target in zip(self._finger_joints, self._finger_q(opening_m)):
-            joint.set_drive_target(float(target))
+    def set_gripper_target(self, opening_m: float, coupled: bool = False) -> None:
+        """Set the target opening (m, pad to pad), clipped to ``gripper_opening_limits``.
+
+        ``coupled`` (call it again before every step): the two fingers act as one linkage,
+        as the real gripper's are (one motor drives both): each finger's target is
+        ``max(w/2, m − s) − COUPLING · (q_i − m)`` with ``m`` the current mean finger position
+        and ``s = GRIP_FORCE / stiffness``. Closing on nothing this is the plain target; on a
+        held body each pad squeezes with ``GRIP_FORCE`` (under the 20 N limit) and the pair is
+        held centred. Without it both drives saturate at 20 N on a held body and the body and
+        fingers float together along the closing axis (a neutral equilibrium: no force
+        returns them), so a lemon slid 2 cm in the hand as the arm accelerated."""
+        if not coupled:
+            for joint, target in zip(self._finger_joints, self._finger_q(opening_m)):
+                joint.set_drive_target(float(target))
+            return
+        q = self.finger_qpos()
+        m = float(q.mean())
+        half = float(self._finger_q(opening_m)[0])
+        base = max(half, m - GRIP_FORCE / FINGER_DRIVE.stiffness)
+        for joint, qi in zip(self._finger_joints, q):
+            joint.set_drive_target(float(np.clip(base - COUPLING * (qi - m), 0.0, FINGER_TRAVEL)))
 
     def compensate_gravity(self) -> None:
         """Apply the robot's own gravity + Coriolis forces as joint forces for the next step.

@@ -107,6 +107,8 @@ class AffordancePoints:
     point_choice: str
     subject_mask: PartMask
     object_mask: PartMask
+    #: Which part the grasp region is: "grasp", "wrap-grasp", or "body" (no grasp part: foods).
+    grasp_part: str = "grasp"
 
 
 def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
@@ -186,20 +188,43 @@ def _middle(mask: PartMask, region: np.ndarray, capture: Capture, choice: str) -
     return (u, v), pts[0]
 
 
+#: Points within this of a body's top (m) form its ridge (see :func:`_ridge_point`).
+RIDGE_BAND = 0.004
+
+
+def _ridge_point(pts: np.ndarray) -> np.ndarray:
+    """The middle of a body's ridge: of the points within :data:`RIDGE_BAND` of its top (99th
+    percentile of z), the one nearest their horizontal mean. A food has no grasp part, and the
+    middle of its *visible* surface lies on the side facing the camera (a 4 cm apple's is 2–3 cm
+    off its axis, so the fingers would close over its top); the top of a round or lying
+    elongated body is above its axis, seen from any side."""
+    top = float(np.percentile(pts[:, 2], 99))
+    ridge = pts[pts[:, 2] >= top - RIDGE_BAND]
+    if len(ridge) == 0:
+        ridge = pts
+    m = ridge[:, :2].mean(axis=0)
+    return ridge[int(np.argmin(((ridge[:, :2] - m) ** 2).sum(axis=1)))]
+
+
 def affordance_points(
     relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
 ) -> AffordancePoints:
     """Grasp point/axis and effect point for ``subject —relation→ obj`` (module docstring)."""
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
-    g_region, _ = _region(grasped, ("grasp", "wrap-grasp"))
+    g_region, g_name = _region(grasped, ("grasp", "wrap-grasp"))
     grasp_px, grasp_pt = _middle(grasped, g_region, capture, choice)
     g_pts = _points(grasped, g_region, capture)
     all_pts = _points(grasped, grasped.labels > 0, capture)
+    if g_name == "body" and len(all_pts):
+        grasp_pt = _ridge_point(all_pts)
+        grasp_px = project(grasp_pt, capture)
     f_names = FUNCTIONAL_PART[relation]
     f_region = np.zeros_like(g_region)
     for name in f_names:
         f_region |= grasped.labels == AFFORDANCES.index(name)
+    if relation is Relation.CONTAIN:  # the carried item's "functional part" is all of it
+        f_region = grasped.labels > 0
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if len(g_pts) >= 3:
         centred = g_pts - g_pts.mean(axis=0)
@@ -251,4 +276,5 @@ def affordance_points(
         point_choice=choice,
         subject_mask=subject,
         object_mask=obj,
+        grasp_part=g_name,
     )  # type: ignore[arg-type]

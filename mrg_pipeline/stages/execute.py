@@ -50,8 +50,9 @@ def sample_state(world: World) -> StateSample:
 
 
 def _hold_window(traj: JointTrajectory) -> tuple[float, float] | None:
-    """(closed, reopened) times of the first grasp: when the opening target reached its
-    minimum after first dropping below half open, and when it rose above half open again."""
+    """(closed, release) times of the first grasp: when the opening target reached its
+    minimum after first dropping below half open, and when it starts rising from there (a
+    held body is let go as soon as the target passes its width, well before half open)."""
     g = traj.gripper
     below = np.flatnonzero(g < 0.5 * GRIPPER_MAX_OPENING)
     if below.size == 0:
@@ -60,6 +61,9 @@ def _hold_window(traj: JointTrajectory) -> tuple[float, float] | None:
     after = np.flatnonzero(g[start:] >= 0.5 * GRIPPER_MAX_OPENING)
     end = start + int(after[0]) if after.size else len(g) - 1
     closed = start + int(np.argmin(g[start : end + 1]))
+    rising = np.flatnonzero(g[closed : end + 1] > g[closed] + 1e-6)
+    if rising.size:
+        end = closed + int(rising[0])
     return float(traj.times_s[closed]), float(traj.times_s[end])
 
 
@@ -87,7 +91,7 @@ def execute(
         if k * dt > traj.duration_s:
             qd[:] = 0.0
         robot.set_arm_target(q, qd)
-        robot.set_gripper_target(float(np.interp(t, traj.times_s, traj.gripper)))
+        robot.set_gripper_target(float(np.interp(t, traj.times_s, traj.gripper)), coupled=True)
         world.step()
         if window is not None and window[0] + 0.2 <= t <= window[1]:
             tool = robot.tool_pose().matrix()

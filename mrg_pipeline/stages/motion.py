@@ -32,6 +32,7 @@ def primitive_inputs(points: AffordancePoints) -> PrimitiveInputs:
         functional_tip=points.functional_tip,
         held_center=points.held_center,
         held_opening_radius=points.held_opening_radius,
+        grasp_part=points.grasp_part,
     )
 
 
