@@ -69,8 +69,7 @@ def test_rrd_print_lists_the_expected_entities(saved: Path) -> None:
         E.PRED_BOXES: {"Boxes2D:half_sizes", "Boxes2D:labels"},
         E.PRED_EDGES: {"LineStrips2D:strips", "LineStrips2D:labels"},
         E.GT_BOXES: {"Boxes2D:half_sizes"},
-        E.AFFORDANCE: {"AnnotationContext:context"},
-        E.AFFORDANCE_MASK: {"SegmentationImage:buffer"},
+        E.AFFORDANCE_MASK: {"SegmentationImage:buffer", "AnnotationContext:context"},  # one entity: see log.py
         E.AFFORDANCE_POINTS: {"Points2D:positions"},
         E.GRAPH_PRED: {"GraphNodes:node_ids", "GraphNodes:labels", "GraphEdges:edges"},
         E.GRAPH_GT: {"GraphNodes:node_ids", "GraphEdges:edges"},
@@ -140,6 +139,29 @@ def test_a_cut_file_replays_what_it_holds_and_says_partial(tmp_path: Path, capsy
     assert "partial episode file" in log
     report = replay_file(cut, tmp_path / "cut2.rrd")
     assert report.partial and report.problem and report.messages > 0
+
+
+def test_until_replays_only_up_to_a_sim_time(tmp_path: Path, episode: Path) -> None:
+    out = tmp_path / "cut.rrd"
+    assert main([str(episode), "--save", str(out), "--until", "0.5", "--quiet"]) == 0
+    _rerun("rrd", "verify", str(out))
+    ent = _entities(out)
+    assert E.TF in ent and E.COLOR in ent and E.PRED_BOXES in ent  # perception is at t = 0 here
+    assert not any(e.startswith(E.MEASUREMENTS) for e in ent)  # the outcome (t = 1.18 s) is cut
+    times = _rerun("rrd", "print", "-vvv", "--entity", f"{E.PLANNED_JOINTS}/joint1", str(out)).stdout
+    planned = [float(x) for x in re.findall(r"PT([0-9.]+)S", times)]
+    assert planned and max(planned) <= 0.5  # the planned trajectory (sent as columns) is cut too
+    log = _rerun("rrd", "print", "-vvv", "--entity", E.LOG_REPLAY, str(out)).stdout
+    assert "replay cut at sim time 0.500 s" in log
+    full = replay_file(episode, tmp_path / "full.rrd")
+    cut = replay_file(episode, tmp_path / "cut2.rrd", until_ns=500_000_000)
+    assert 0 < cut.messages < full.messages
+
+
+def test_until_must_be_a_time(tmp_path: Path, episode: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([str(episode), "--save", str(tmp_path / "x.rrd"), "--until", "-1"]) != 0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--until" in err
 
 
 def test_a_missing_file_is_one_line_and_nonzero(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

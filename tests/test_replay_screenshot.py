@@ -111,3 +111,85 @@ def test_viewer_screenshot_of_a_replay_is_not_blank(tmp_path: Path) -> None:
         if viewer is not None:
             _stop(viewer)
         _stop(xvfb)
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _region(img: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    h, w = img.shape[:2]
+    return img[int(y0 * h):int(y1 * h), int(x0 * w):int(x1 * w)]
+
+
+def test_spawn_shows_the_camera_view_over_a_stale_persisted_blueprint(tmp_path: Path,
+                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """Regression (defect: "camera + MRG" said "No data available" with ``--spawn`` only).
+
+    The viewer restores, per application id, the blueprint it last showed (persisted in its
+    data folder) in preference to a *default* blueprint sent by the SDK; one saved by an older
+    mrg-replay bound the camera views to a frame that no longer exists. The viewer here gets a
+    private data folder holding such a stale blueprint; ``mrg-replay --spawn`` must still show
+    the camera image (the top-right view has the colourful synthetic image, not a blank panel).
+    """
+    from mrg_pipeline.replay import entities as E
+    from mrg_pipeline.replay.blueprint import make_blueprint
+    from mrg_pipeline.replay.load import open_episode
+
+    rerun, convert = _tool("rerun"), shutil.which("convert") or shutil.which("magick")
+    if not (shutil.which("Xvfb") and shutil.which("xwd") and convert and rerun):
+        pytest.skip("needs Xvfb, xwd, ImageMagick and the rerun CLI")
+    mcap = write_synthetic_episode(tmp_path / "ep.mcap", steps=30, image_every=15).path
+    data = tmp_path / "share"
+    (data / "rerun" / "blueprints").mkdir(parents=True)
+    with monkeypatch.context() as m:  # the layout of an older version: another image-plane frame
+        m.setattr(E, "IMAGE_PLANE_FRAME", "camera_image_plane")
+        make_blueprint(open_episode(mcap)[1]).save(E.APPLICATION_ID, data / "rerun" / "blueprints" / "mrg-replay.rbl")
+
+    display, port = _free_display(), _free_port()
+    xvfb = subprocess.Popen(["Xvfb", f":{display}", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    viewer = None
+    try:
+        deadline = time.monotonic() + 10
+        while not Path(f"/tmp/.X11-unix/X{display}").exists():
+            if xvfb.poll() is not None or time.monotonic() > deadline:
+                pytest.skip("Xvfb did not start")
+            time.sleep(0.1)
+        env = dict(os.environ, DISPLAY=f":{display}", RUST_LOG="warn", XDG_DATA_HOME=str(data))
+        env.pop("WAYLAND_DISPLAY", None)
+        log = open(tmp_path / "viewer.log", "wb")
+        viewer = subprocess.Popen([rerun, "--port", str(port), "--window-size", f"{SCREEN[0]}x{SCREEN[1]}"],
+                                  stdout=log, stderr=subprocess.STDOUT, env=env)
+        import socket
+
+        deadline = time.monotonic() + VIEWER_TIMEOUT_S
+        while True:  # wait for the viewer's gRPC port, so that --spawn connects to this viewer
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            if viewer.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"the viewer did not listen:\n{(tmp_path / 'viewer.log').read_text()[-2000:]}")
+            time.sleep(0.3)
+        assert main([str(mcap), "--spawn", "--port", str(port), "--quiet"]) == 0
+        best = 0.0
+        deadline = time.monotonic() + VIEWER_TIMEOUT_S
+        while time.monotonic() < deadline:
+            time.sleep(3)
+            img = _grab(display, tmp_path, convert)
+            if img is None:
+                continue
+            # the camera view: the left of the right column's upper part (below the tab bar; the
+            # viewer's notices pop up further right, its "No data available" in the middle)
+            best = max(best, _content(_region(img, 0.55, 0.10, 0.70, 0.44))[0])
+            if best > 30:
+                break
+        assert best > 30, f"the camera view looks empty (grey std {best:.1f}): a stale blueprint won?"
+    finally:
+        if viewer is not None:
+            _stop(viewer)
+        _stop(xvfb)

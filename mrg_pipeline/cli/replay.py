@@ -1,4 +1,4 @@
-"""``mrg-replay FILE… [--save OUT.rrd] [--spawn] [--serve-web]``: episodes in the Rerun viewer.
+"""``mrg-replay FILE… [--save OUT.rrd] [--spawn] [--serve-web] [--until SECONDS]``: episodes in Rerun.
 
 Every file becomes one recording (its own recording id) of the application ``mrg-replay``, so
 several files open side by side in one viewer, to compare methods on one scene. Without
@@ -6,7 +6,9 @@ several files open side by side in one viewer, to compare methods on one scene. 
 ``.rrd`` holding every recording and the blueprint (several files are merged with
 ``rerun rrd merge``). All files are opened before anything is logged: a missing or unreadable
 file is one line on stderr and a non-zero exit. A partial file replays what it holds, with a
-warning.
+warning. ``--until`` replays only up to a sim time, and the viewer then opens on that moment
+(the blueprint's time panel follows the end of the data). The blueprint is sent *active*, so
+it replaces whatever layout a viewer persisted for the application id from an earlier run.
 """
 
 from __future__ import annotations
@@ -35,6 +37,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--serve-web", action="store_true", help="serve the recordings to a web viewer and wait (Ctrl-C ends)")
     p.add_argument("--web-port", type=int, default=None, help="port of the web viewer (with --serve-web)")
     p.add_argument("--grpc-port", type=int, default=9877, help="port of the gRPC server (with --serve-web)")
+    p.add_argument("--port", type=int, default=9876, help="port of the local viewer (with --spawn; a viewer already "
+                   "listening there is reused)")
+    p.add_argument("--until", type=float, default=None, metavar="SECONDS",
+                   help="replay only up to this sim time (s): the viewer, which opens at the end of the data, "
+                   "then shows that moment (e.g. the grasp)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -69,6 +76,8 @@ def _body(argv: Sequence[str] | None) -> int:
     from mrg_pipeline.replay.log import make_recording, replay
 
     spawn = args.spawn or not (args.save or args.serve_web)
+    if args.until is not None and not args.until >= 0:
+        raise MrgError(f"--until {args.until}: must be a sim time >= 0 (seconds)")
     if args.save:
         out = Path(args.save)
         if out.is_dir():
@@ -87,7 +96,7 @@ def _body(argv: Sequence[str] | None) -> int:
     server_uri: str | None = None
     keep_alive = []  # with --serve-web the first recording hosts the gRPC server: keep them all
     total = sum(ctx.total_messages for _, ctx in opened)
-    blueprint = make_blueprint(opened[0][1], [ctx for _, ctx in opened[1:]])
+    blueprint = make_blueprint(opened[0][1], [ctx for _, ctx in opened[1:]], follow=args.until is not None)
     bar = tqdm(total=total, unit="msg", desc=PROG, disable=True if args.quiet else None, file=sys.stderr)
     try:
         for i, (reader, ctx) in enumerate(opened):
@@ -106,11 +115,17 @@ def _body(argv: Sequence[str] | None) -> int:
                     sinks.append(rr.GrpcSink(server_uri))
             if spawn:
                 if i == 0:
-                    rec.spawn(connect=False)  # starts a viewer unless one is listening already
-                sinks.append(rr.GrpcSink())
-            rec.set_sinks(*sinks, default_blueprint=blueprint)
+                    rec.spawn(port=args.port, connect=False)  # starts a viewer unless one is listening already
+                sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{args.port}/proxy"))
+            rec.set_sinks(*sinks)
+            # Active, not only default: a viewer restores the blueprint it last showed for the
+            # application id (persisted in its data folder across restarts) in preference to a
+            # default one, so a layout saved by an older mrg-replay (e.g. views bound to a frame
+            # that no longer exists: "No data available") would hide this one.
+            rec.send_blueprint(blueprint, make_active=True, make_default=True)
             bar.set_postfix_str(Path(ctx.path).name)
-            report = replay(reader, ctx, rec, on_message=lambda _m: bar.update(1))
+            until_ns = None if args.until is None else round(args.until * 1e9)
+            report = replay(reader, ctx, rec, on_message=lambda _m: bar.update(1), until_ns=until_ns)
             if args.serve_web:
                 keep_alive.append(rec)
             else:

@@ -5,7 +5,7 @@
     ┌──────────────── 3-D world ───────────────┬── camera | affordance | depth (tabs) ──┐
     │ robot, objects, beads, grasp/effect,     │ colour + predicted boxes + MRG edges   │
     │ waypoints, tool paths, camera + image    ├──── predicted MRG ───┬──── GT MRG ─────┤
-    ├──── joints | gripper | IK | outcome ─────┼── stages | outcome | replay | plan ────┤
+    ├──── joints | gripper | IK | outcome ─────┼─ stages + outcome | all logs | spec ───┤
     └──────────────────────────────────────────┴────────────────────────────────────────┘
 
 The 3-D view resolves everything into the ``world`` frame; the 2-D views into the pinhole's
@@ -31,14 +31,21 @@ def eye_of(ctx: EpisodeContext | None) -> rrb.EyeControls3D | None:
     xs = [o.pose.position.x for o in ctx.scene.objects]
     ys = [o.pose.position.y for o in ctx.scene.objects]
     target = (0.75 * sum(xs) / len(xs), sum(ys) / len(ys), 0.08)
-    position = (target[0] + 0.45, target[1] - 0.95, target[2] + 0.7)
+    position = (target[0] + 0.35, target[1] - 0.75, target[2] + 0.55)
     return rrb.EyeControls3D(position=position, look_target=target, eye_up=(0.0, 0.0, 1.0))
 
 
-def make_blueprint(ctx: EpisodeContext | None = None, others: Sequence[EpisodeContext] = ()) -> rrb.Blueprint:
+def make_blueprint(ctx: EpisodeContext | None = None, others: Sequence[EpisodeContext] = (), *,
+                   follow: bool = False, tabs: dict[str, int] | None = None) -> rrb.Blueprint:
     """The replay blueprint. One blueprint serves every recording of the application, so it
     is made for all the episodes opened together: ``ctx`` (the first, whose scene places the
-    3-D eye) and ``others`` (whose robots' collision geometry is hidden too)."""
+    3-D eye) and ``others`` (whose robots' collision geometry is hidden too).
+
+    ``follow`` puts the time cursor at the end of the data and keeps it there (a replay cut
+    with ``--until`` then shows its moment; by default the viewer plays a file from its start
+    and follows a live stream). ``tabs`` picks the open tab of the ``"camera"``, ``"plots"``
+    and ``"logs"`` tab groups (index; default 0 each)."""
+    tabs = tabs or {}
     plane = E.IMAGE_PLANE_FRAME
     robots = sorted({c.robot_name for c in ([ctx] if ctx is not None else []) + list(others) if c.robot_name})
     hidden = [f"- {E.ROBOT}/{r}/collision_geometries/**" for r in robots]  # drawn over the visuals
@@ -82,19 +89,21 @@ def make_blueprint(ctx: EpisodeContext | None = None, others: Sequence[EpisodeCo
         rrb.TimeSeriesView(name="gripper", origin=E.GRIPPER),
         rrb.TimeSeriesView(name="IK residuals", origin=E.IK),
         rrb.TimeSeriesView(name="outcome", origin=E.MEASUREMENTS),
+        active_tab=tabs.get("plots", 0),
     )
     logs = rrb.Tabs(
-        rrb.TextLogView(name="stages", origin=E.LOG_STAGES),
+        rrb.TextLogView(name="stages + outcome", origin="/log", contents=[f"+ {E.LOG_STAGES}", f"+ {E.LOG_OUTCOME}"]),
         rrb.TextLogView(name="all logs", origin="/log"),
         rrb.TextDocumentView(name="scene spec", origin="/scene/spec"),
+        active_tab=tabs.get("logs", 0),
     )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(world, plots, row_shares=[3, 1]),
-            rrb.Vertical(rrb.Tabs(camera, affordance, depth), graphs, logs, row_shares=[3, 2, 1.3]),
+            rrb.Vertical(rrb.Tabs(camera, affordance, depth, active_tab=tabs.get("camera", 0)), graphs, logs, row_shares=[3, 2, 1.3]),
             column_shares=[1.1, 1],
         ),
-        rrb.TimePanel(timeline=E.TIMELINE_SIM, state="collapsed"),
+        rrb.TimePanel(timeline=E.TIMELINE_SIM, state="collapsed", play_state="following" if follow else None),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         auto_views=False,

@@ -82,7 +82,7 @@ def _affordance_color(label: str, index: int) -> tuple[int, int, int, int]:
     rgb = AFFORDANCE_COLORS.get(label)
     if rgb is None:
         rgb = OBJECT_PALETTE[index % len(OBJECT_PALETTE)]
-    return (*rgb, 160)
+    return (*rgb, 255)  # the image's opacity blends it
 
 
 def _vec(v: Any) -> list[float]:
@@ -126,9 +126,12 @@ def tool_frame_of(urdf: str) -> str | None:
 class EpisodeLogger:
     """Turns the messages of one episode into Rerun data on ``rec``."""
 
-    def __init__(self, rec: rr.RecordingStream, ctx: EpisodeContext) -> None:
+    def __init__(self, rec: rr.RecordingStream, ctx: EpisodeContext, until_ns: int | None = None) -> None:
         self.rec = rec
         self.ctx = ctx
+        #: Replay only up to this sim time (ns): later messages, and the parts of the plan
+        #: (trajectory, IK residual points) timed after it, are not logged.
+        self.until_ns = until_ns
         self.notes: list[str] = []
         self.frames = FrameTree(E.WORLD_FRAME)
         self.tool_frame: str | None = None
@@ -196,6 +199,12 @@ class EpisodeLogger:
         missing = ctx.missing_topics
         if missing:
             self.note("not in this file: " + ", ".join(missing), "INFO")
+        if self.until_ns is not None:
+            self.note(f"replay cut at sim time {self.until_ns / 1e9:.3f} s (--until): later data not shown", "INFO")
+
+    def before_end(self, t_ns: int) -> bool:
+        """Whether data at sim time ``t_ns`` is shown (always, without a cut)."""
+        return self.until_ns is None or t_ns <= self.until_ns
 
     def finish(self) -> None:
         """Send the collected columns; place objects /tf never mentioned at their /scene pose."""
@@ -230,6 +239,9 @@ class EpisodeLogger:
                     self.note(f"object {obj.name} is not on /tf; drawn at its /scene pose", "INFO")
 
     def _send_scalars(self, entity: str, samples: list[tuple[int, int, float]]) -> None:
+        samples = [s for s in samples if self.before_end(s[0])]
+        if not samples:
+            return
         arr = np.asarray(samples, dtype=np.float64)
         self.rec.send_columns(
             entity,
@@ -446,7 +458,10 @@ class EpisodeLogger:
         infos = [rr.AnnotationInfo(id=0, label=labels[0], color=(0, 0, 0, 0))]
         infos += [rr.AnnotationInfo(id=i, label=name, color=_affordance_color(name, i))
                   for i, name in enumerate(labels) if i > 0]
-        self.rec.log(E.AFFORDANCE, rr.AnnotationContext(infos))
+        # on the mask's own entity: Rerun 0.41 applies a *temporal* annotation context logged
+        # on a parent entity to none of its children (the mask then took automatic colours,
+        # background included, and tinted the whole camera image)
+        context = rr.AnnotationContext(infos)
         cal = self.ctx.calibration
         size = (int(cal.height), int(cal.width)) if cal is not None and cal.width else None
         full = np.zeros(size, dtype=np.uint8) if size else None
@@ -482,7 +497,7 @@ class EpisodeLogger:
         for entity in (E.GRASP_POINT, E.GRASP_AXIS, E.EFFECT_POINT):
             self.rec.log(entity, rr.CoordinateFrame(E.WORLD_FRAME), static=True)
         if full is not None:
-            self.rec.log(E.AFFORDANCE_MASK, rr.SegmentationImage(full, opacity=0.5, draw_order=5.0))
+            self.rec.log(E.AFFORDANCE_MASK, context, rr.SegmentationImage(full, opacity=0.6, draw_order=5.0))
         elif aff.objects:
             self.note("affordance masks not shown: no /camera/calibration for the image size")
         if pts2:
@@ -529,6 +544,8 @@ class EpisodeLogger:
             if n_j and len(times) and positions.ndim == 2 and len(w.joints) == n_j:
                 k = int(np.argmin(np.linalg.norm(positions - np.asarray(w.joints), axis=1)))
                 t_w, s_w = int(times[k]), self.ctx.stages.index_of("execute")
+            if not self.before_end(t_w):
+                continue
             self._at(t_w, s_w)
             self.rec.log(f"{E.IK}/position_error_mm", rr.Scalars(w.position_error_m * 1000.0))
             self.rec.log(f"{E.IK}/angle_error_deg", rr.Scalars(float(np.degrees(w.angle_error_rad))))
@@ -619,12 +636,15 @@ def _paste(full: np.ndarray, mask: np.ndarray, box: mrg_pb2.Box) -> None:
 
 
 def replay(reader: EpisodeReader, ctx: EpisodeContext, rec: rr.RecordingStream,
-           on_message: Callable[[EpisodeMessage], None] | None = None) -> ReplayReport:
-    """Log every message of an opened episode to ``rec`` (whose sinks are already set)."""
-    logger = EpisodeLogger(rec, ctx)
+           on_message: Callable[[EpisodeMessage], None] | None = None, until_ns: int | None = None) -> ReplayReport:
+    """Log every message of an opened episode to ``rec`` (whose sinks are already set); with
+    ``until_ns``, only those logged at or before that sim time (messages come in log order)."""
+    logger = EpisodeLogger(rec, ctx, until_ns)
     logger.begin()
     n = 0
     for item in reader.messages():
+        if not logger.before_end(item.log_time_ns):
+            break
         logger.handle(item)
         n += 1
         if on_message is not None:
@@ -636,14 +656,17 @@ def replay(reader: EpisodeReader, ctx: EpisodeContext, rec: rr.RecordingStream,
                         missing_topics=ctx.missing_topics)
 
 
-def replay_file(path: str | os.PathLike[str], save: str | os.PathLike[str]) -> ReplayReport:
-    """Replay one episode file into an ``.rrd`` file, with the default blueprint."""
+def replay_file(path: str | os.PathLike[str], save: str | os.PathLike[str],
+                until_ns: int | None = None) -> ReplayReport:
+    """Replay one episode file (up to ``until_ns`` of sim time) into an ``.rrd`` file, with
+    the replay blueprint (default and active)."""
     from mrg_pipeline.replay.blueprint import make_blueprint
 
     reader, ctx = open_episode(path)
     rec = make_recording(ctx)
-    rec.save(str(save), default_blueprint=make_blueprint(ctx))
+    rec.save(str(save))
+    rec.send_blueprint(make_blueprint(ctx, follow=until_ns is not None), make_active=True, make_default=True)
     try:
-        return replay(reader, ctx, rec)
+        return replay(reader, ctx, rec, until_ns=until_ns)
     finally:
         rec.disconnect()
