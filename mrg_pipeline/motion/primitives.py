@@ -91,7 +91,9 @@ SCOOP_RIM_CLEARANCE = 0.01
 SCOOP_DIP = -0.002
 #: Half length of a scoop head when unobserved (m).
 DEFAULT_HEAD_HALF_LENGTH = 0.025
-POUR_ANGLE = math.radians(110.0)
+POUR_ANGLE = math.radians(125.0)
+#: Height of the pouring lip over the target rim (m).
+POUR_LIP_HEIGHT = 0.05
 DUMP_ANGLE = math.radians(120.0)
 #: Height of the held contents centre over the target's top while flipped (m).
 DUMP_HEIGHT = 0.12
@@ -151,6 +153,7 @@ class PrimitiveInputs:
     held_center: Vec3 | None = None
     held_opening_radius: float = 0.0
     grasp_part: str = "grasp"
+    held_body_radius: float = 0.0
 
     @property
     def rim_height(self) -> float:
@@ -242,13 +245,39 @@ class Grasp:
     p: np.ndarray
 
 
+#: A held container whose body radius is at most this is grasped across its body (m): the
+#: fingers open 96 mm, so 82 mm leaves 7 mm each side.
+BODY_GRASP_MAX_RADIUS = 0.041
+
+
+def body_grasp(inputs: PrimitiveInputs) -> bool:
+    """Whether the held body is a container small enough to close the hand across."""
+    return (inputs.relation in (Relation.POUR, Relation.DUMP) and inputs.held_center is not None
+            and 0.0 < inputs.held_body_radius <= BODY_GRASP_MAX_RADIUS)
+
+
 def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> Grasp:
     """The tool frame that grasps the held body (module docstring: top-down or rim grasp)."""
     g = np.asarray(inputs.grasp_point, float)
     a = _unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
     psi = math.atan2(g[1], g[0])
     natural = np.array([math.sin(psi), -math.cos(psi), 0.0])
-    if inputs.grasp_part == "body":
+    if body_grasp(inputs):
+        # a small container, held as a person holds a cup: a horizontal approach toward its
+        # axis, the fingers closing across its body at half its height (the hand clear of
+        # the opening); from the arm's side, or for a mug from opposite its handle
+        c = np.asarray(inputs.held_center, float)
+        z = _unit(_horizontal(c), np.array([1.0, 0.0, 0.0]))
+        hd = _horizontal(g - c)
+        if inputs.grasp_part == "grasp" and np.linalg.norm(hd) > 0.01:
+            z = _unit(hd)
+        x = _unit(np.cross(_Z, z))
+        if x @ natural < 0:
+            x = -x
+        p = np.array([c[0], c[1], max(0.5 * inputs.held_height, MIN_GRASP_Z + 0.01)])
+        r = np.column_stack([x, np.cross(z, x), z])
+        return _vary(r, p, variant)
+    elif inputs.grasp_part == "body":
         # a food: across its axis (any horizontal direction for a round one), pads centred on
         # its middle height, where a round or lying body is widest
         ah = _horizontal(a)
@@ -268,6 +297,12 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
         x = -x
     z = -_Z
     r = np.column_stack([x, np.cross(z, x), z])
+    return _vary(r, p, variant)
+
+
+def _vary(r: np.ndarray, p: np.ndarray, variant: GraspVariant) -> Grasp:
+    """Apply a variant's flip (π about the approach) and tilt to the grasp frame ``(r, p)``."""
+    p = p.copy()
     if variant.flip:
         r = r @ rot(np.array([0.0, 0.0, 1.0]), math.pi)
     if variant.tilt_rad:
@@ -401,15 +436,46 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     ]
 
 
+def _held_hull(inputs: PrimitiveInputs) -> np.ndarray | None:
+    """Rest points of a held container's outline: its footprint circle at the table and at its
+    top (``held_center``, radius the larger of its body and opening radii); ``None`` if unknown."""
+    if inputs.held_center is None:
+        return None
+    r = max(inputs.held_body_radius, inputs.held_opening_radius)
+    if r <= 0:
+        return None
+    c = np.asarray(inputs.held_center, float)
+    a = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
+    ring = np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a), np.zeros_like(a)])
+    top = ring + np.array([0.0, 0.0, inputs.held_height])
+    return np.vstack([ring, top])
+
+
 def _tilt_sequence(inputs: PrimitiveInputs, g: Grasp, body_point: np.ndarray, target: np.ndarray,
-                   w: np.ndarray, angle: float, name: str, dwell_s: float) -> list[Waypoint]:
+                   w: np.ndarray, angle: float, name: str, dwell_s: float,
+                   hull: np.ndarray | None = None, min_z: float = -np.inf) -> list[Waypoint]:
     """Turn the held body's up axis toward ``w`` by ``angle`` in three steps, keeping
-    ``body_point`` at ``target``; hold; turn back upright."""
+    ``body_point`` at ``target`` — raised at a step where a ``hull`` point (rest) would come
+    below ``min_z`` (a tilting cup's bottom swings down into the target); hold."""
     u = np.cross(_Z, w)
     steps = [angle * k / 3 for k in (1, 2, 3)]
-    out = [Waypoint(f"{name}_{round(math.degrees(a))}", carry(g, rot(u, a), body_point, target)) for a in steps[:-1]]
-    out.append(Waypoint(name, carry(g, rot(u, angle), body_point, target), dwell_s=dwell_s))
+    out = []
+    for k, a in enumerate(steps):
+        q = rot(u, a)
+        t = np.asarray(target, float).copy()
+        if hull is not None:
+            lowest = float(np.min(t[2] + (hull - body_point) @ q[2]))
+            t[2] += max(0.0, min_z - lowest)
+        last = k == len(steps) - 1
+        out.append(Waypoint(name if last else f"{name}_{round(math.degrees(a))}", carry(g, q, body_point, t),
+                            dwell_s=dwell_s if last else 0.0, linear=k > 0))
     return out
+
+
+def _untilt(tilt: list[Waypoint]) -> list[Waypoint]:
+    """The tilt's intermediate waypoints in reverse, for the way back upright (a joint-space
+    move straight back swung a cup's body down into the target)."""
+    return [Waypoint("un" + w.name, w.tool_pose, linear=True) for w in reversed(tilt[:-1])]
 
 
 def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -423,12 +489,15 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     w = _directions(e)[variant.action % 4]
     r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
     lip0 = f0 + r_lip * w
-    lip_target = np.array([e[0], e[1], inputs.rim_height + 0.03])
+    lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT])
     over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
+    tilt = _tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
+                          _held_hull(inputs), inputs.rim_height + 0.01)
     return _grasp_phase(inputs, g, lift) + [
         Waypoint("transport", over),
-        *_tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0),
-        Waypoint("upright", over),
+        *tilt,
+        *_untilt(tilt),
+        Waypoint("upright", over, linear=True),
     ]
 
 

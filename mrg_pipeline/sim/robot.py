@@ -68,6 +68,12 @@ ARM_DRIVE: tuple[DriveGains, ...] = tuple(
 #: Finger drives (DESIGN §4: stiffness 5000 with a 20 N limit held a 12 mm spoon handle).
 FINGER_DRIVE = DriveGains(stiffness=5000.0, damping=100.0, force_limit=FINGER_EFFORT)
 
+#: Radius (m) of the contact patch that PhysX gives each finger contact for torsional friction
+#: (``PxShape::setTorsionalPatchRadius`` / ``setMinTorsionalPatchRadius``): the rubber pads of
+#: the real gripper deform into a patch, while two rigid shapes touch at single points that
+#: resist no twist about the contact normal — a cup whose tapered wall met each flat pad at one
+#: point turned freely about the closing axis and fell out when tilted.
+PAD_PATCH_RADIUS = 0.008
 #: Squeeze of each pad on a held body with the coupled gripper (N), under the drive's limit.
 GRIP_FORCE = 18.0
 #: Centring gain of the coupled gripper (see :meth:`Robot.set_gripper_target`).
@@ -140,6 +146,8 @@ class Robot:
             joint.set_drive_property(FINGER_DRIVE.stiffness, FINGER_DRIVE.damping, FINGER_DRIVE.force_limit, "force")
         for name in FINGER_LINKS:
             for shape in self._links[name].collision_shapes:
+                shape.set_patch_radius(PAD_PATCH_RADIUS)
+                shape.set_min_patch_radius(PAD_PATCH_RADIUS)
                 g = shape.get_collision_groups()
                 shape.set_collision_groups([g[0], g[1], g[2] | _FINGER_IGNORE_BIT, _FINGER_COLLISION_ID])
         self.set_qpos(np.asarray(HOME_Q), GRIPPER_MAX_OPENING)

@@ -109,6 +109,8 @@ class AffordancePoints:
     object_mask: PartMask
     #: Which part the grasp region is: "grasp", "wrap-grasp", or "body" (no grasp part: foods).
     grasp_part: str = "grasp"
+    #: A held container's body radius about ``held_center``, handle excluded (0: none).
+    held_body_radius: float = 0.0
 
 
 def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
@@ -245,6 +247,12 @@ def affordance_points(
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _points(grasped, grasped.labels == AFFORDANCES.index("pour"), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
+    body_radius = 0.0
+    if len(rim):  # a container: its footprint centre is its rim's (a mug's handle is off it)
+        held_center = np.array([*(rim[:, :2].min(axis=0) + rim[:, :2].max(axis=0)) / 2, 0.0])
+        body = _points(grasped, (grasped.labels > 0) & (grasped.labels != AFFORDANCES.index("grasp")), capture)
+        if len(body):
+            body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
     e_region, e_name = _union(target, EFFECT_PART[relation])
     e_pts = _points(target, e_region, capture)
     t_pts = _points(target, target.labels > 0, capture)
@@ -277,4 +285,5 @@ def affordance_points(
         subject_mask=subject,
         object_mask=obj,
         grasp_part=g_name,
+        held_body_radius=body_radius,
     )  # type: ignore[arg-type]

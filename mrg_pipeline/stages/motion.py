@@ -33,6 +33,7 @@ def primitive_inputs(points: AffordancePoints) -> PrimitiveInputs:
         held_center=points.held_center,
         held_opening_radius=points.held_opening_radius,
         grasp_part=points.grasp_part,
+        held_body_radius=points.held_body_radius,
     )
 
 
