@@ -11,6 +11,7 @@ import pytest
 from mrg_pipeline.motion.ik import IKSolver
 from mrg_pipeline.motion.plan import MotionPlan, plan
 from mrg_pipeline.motion.primitives import (
+    POUR_ANGLE,
     GraspVariant,
     PrimitiveInputs,
     carry,
@@ -167,6 +168,15 @@ def test_carry_moves_body_point_rigidly() -> None:
     assert np.allclose(moved, target, atol=1e-12)
 
 
+def test_small_cup_is_held_across_its_body_from_the_side() -> None:
+    from dataclasses import replace
+
+    inputs = replace(CASES[Relation.POUR], held_body_radius=0.036)
+    g = grasp_frame(inputs)
+    assert abs(g.r[2, 2]) < 1e-9 and abs(g.r[2, 0]) < 1e-9  # horizontal approach and closing
+    assert np.allclose(g.p[:2], inputs.held_center[:2]) and g.p[2] == pytest.approx(0.045)
+
+
 def test_pour_lip_over_target() -> None:
     inputs = CASES[Relation.POUR]
     wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
@@ -174,7 +184,7 @@ def test_pour_lip_over_target() -> None:
     g = grasp_frame(inputs)
     opening = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
     up = tilt[:3, :3] @ g.r.T @ np.array([0.0, 0.0, 1.0])  # the cup's axis after the tilt
-    assert math.degrees(math.acos(up[2])) == pytest.approx(110.0)
+    assert math.degrees(math.acos(up[2])) == pytest.approx(math.degrees(POUR_ANGLE))
     centre = tilt[:3, 3] + tilt[:3, :3] @ g.r.T @ (opening - g.p)
     assert np.hypot(*(centre[:2] - np.asarray(OBJECT))) < inputs.target_opening_radius
 

@@ -28,11 +28,10 @@ def _oracle_episode(scene_name: str, out: Path):
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES = {
-    "scoop": "the spoon head rides over the bead layer: 0 beads on the head",
-    "pour": "the cup held by a rim pinch falls out while tilting",
-    "cut": "the knife slips in the grasp during the press",
-    "wipe": "the stroke waypoint is unreachable (table clearance)",
-    "dump": "the pan drops while flipping",
+    "scoop": "the scooping tool drops from the hand or its head rides over the bead layer (physics unstable at 16 s)",
+    "cut": "the knife slips in the grasp during the press (70 mm drift: dropped)",
+    "wipe": "the stroke pushes only 25% of the crumbs off the surface (50% needed)",
+    "dump": "the pan, held by its handle, drops while flipping",
 }
 
 

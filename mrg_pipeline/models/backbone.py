@@ -3,8 +3,9 @@
 The paper's VGG16 pretrained on ImageNet cannot be used (nothing may be downloaded), so the
 backbone is a compact VGG-like stack that runs in tens of milliseconds on 2 CPU cores:
 four stages of 3×3 convolutions, each halving the resolution, so the output has stride 16
-with respect to its input. GroupNorm instead of BatchNorm, since training uses one image per
-step. Input: RGB float in [0, 1], ``(B, 3, H, W)``; it is normalised inside.
+with respect to its input. BatchNorm (GroupNorm costs 4× the whole network's
+convolutions on a CPU); with one image per step its training statistics are taken over the
+image's spatial positions, and at inference it is a fixed affine map. Input: RGB float in [0, 1], ``(B, 3, H, W)``; it is normalised inside.
 """
 
 from __future__ import annotations
@@ -16,8 +17,7 @@ STRIDE = 16
 
 
 def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
-    groups = 8 if cout % 8 == 0 else 1
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.GroupNorm(groups, cout), nn.ReLU(inplace=True))
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
 
 
 class Backbone(nn.Module):
@@ -25,7 +25,7 @@ class Backbone(nn.Module):
 
     stride = STRIDE
 
-    def __init__(self, widths: tuple[int, int, int, int] = (24, 48, 96, 128)):
+    def __init__(self, widths: tuple[int, int, int, int] = (16, 32, 64, 128)):
         super().__init__()
         c1, c2, c3, c4 = widths
         self.out_channels = c4

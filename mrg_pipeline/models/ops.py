@@ -11,7 +11,8 @@ region, which is what :func:`roi_align` samples.
   widths ``x1 − x0 + 1`` and centres ``x0 + w/2`` (py-faster-rcnn), optional weights;
 * :func:`nms` — greedy non-maximum suppression (drop IoU > threshold against a kept box);
 * :func:`roi_align` — RoIAlign (He et al. 2017) with bilinear sampling, a fixed sampling ratio
-  and the ``aligned`` half-pixel offset, matching torchvision's definition;
+  and the ``aligned`` half-pixel offset, matching torchvision's definition (computed as one
+  interpolation matrix times the feature map; gradients flow to the features, not the boxes);
 * :func:`union_boxes`, :func:`clip_boxes`, :func:`box_area`, :func:`intersection_over_first`.
 """
 
@@ -132,11 +133,11 @@ def batched_nms(boxes: torch.Tensor, scores: torch.Tensor, groups: torch.Tensor,
     return nms(boxes + offset, scores, iou_threshold)
 
 
-def _bilinear(feat: torch.Tensor, y: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
-    """Bilinear samples of ``feat`` (C, H, W) at the points ``y, x`` (P,), torchvision's rules:
-    points more than one pixel outside the map give 0, the others are clamped to the border."""
-    c, h, w = feat.shape
-    valid = (y >= -1.0) & (y <= h) & (x >= -1.0) & (x <= w)
+def _bilinear_taps(y: torch.Tensor, x: torch.Tensor, h: int, w: int):
+    """The 4 neighbour indices (into a flattened h×w map) and weights of bilinear samples at
+    ``y, x``, with torchvision's rules: a point more than one pixel outside the map gives 0,
+    the others are clamped to the border."""
+    valid = ((y >= -1.0) & (y <= h) & (x >= -1.0) & (x <= w)).to(y.dtype)
     y = y.clamp(min=0.0)
     x = x.clamp(min=0.0)
     y0 = y.floor().long()
@@ -151,10 +152,9 @@ def _bilinear(feat: torch.Tensor, y: torch.Tensor, x: torch.Tensor) -> torch.Ten
     x = torch.where(x_top, x0.to(x.dtype), x)
     ly, lx = y - y0, x - x0
     hy, hx = 1.0 - ly, 1.0 - lx
-    flat = feat.reshape(c, h * w)
-    v = (flat[:, y0 * w + x0] * (hy * hx) + flat[:, y0 * w + x1] * (hy * lx)
-         + flat[:, y1 * w + x0] * (ly * hx) + flat[:, y1 * w + x1] * (ly * lx))
-    return v * valid.to(v.dtype)
+    idx = torch.stack([y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1], dim=-1)
+    wts = torch.stack([hy * hx, hy * lx, ly * hx, ly * lx], dim=-1) * valid[..., None]
+    return idx, wts
 
 
 def roi_align(features: torch.Tensor, rois: torch.Tensor, output_size: int | tuple[int, int],
@@ -194,18 +194,21 @@ def roi_align(features: torch.Tensor, rois: torch.Tensor, output_size: int | tup
           + (torch.arange(sr, dtype=features.dtype, device=features.device)[None, :] + 0.5) / sr).reshape(-1)
     ys = y0[:, None] + gy[None, :] * bh[:, None]  # (R, oh*sr)
     xs = x0[:, None] + gx[None, :] * bw[:, None]  # (R, ow*sr)
-    py = ys[:, :, None].expand(r, oh * sr, ow * sr).reshape(r, -1)
-    px = xs[:, None, :].expand(r, oh * sr, ow * sr).reshape(r, -1)
+    # Every output bin is a fixed linear combination of feature pixels (boxes carry no gradient):
+    # build that interpolation matrix A (R·oh·ow × H·W) and take A @ features, so that the
+    # backward pass is one matrix product too (scattered index gradients are slow on CPUs).
+    h, w = features.shape[2], features.shape[3]
+    py = ys.detach()[:, :, None].expand(r, oh * sr, ow * sr)
+    px = xs.detach()[:, None, :].expand(r, oh * sr, ow * sr)
+    idx, wts = _bilinear_taps(py, px, h, w)  # (R, oh*sr, ow*sr, 4)
+    # row of each sample: its roi and output bin
+    rows = (torch.arange(r, device=features.device)[:, None, None] * (oh * ow)
+            + (torch.arange(oh * sr, device=features.device) // sr)[None, :, None] * ow
+            + (torch.arange(ow * sr, device=features.device) // sr)[None, None, :])
+    rows = rows[..., None].expand_as(idx)
     batch = rois[:, 0].long()
-    out = []
-    for b in torch.unique(batch).tolist():
-        sel = torch.nonzero(batch == b).flatten()
-        v = _bilinear(features[b], py[sel].reshape(-1), px[sel].reshape(-1))  # (C, n*P)
-        v = v.reshape(c, len(sel), oh, sr, ow, sr).mean(dim=(3, 5)).permute(1, 0, 2, 3)
-        out.append((sel, v))
-    if len(out) == 1:
-        return out[0][1]
-    result = features.new_zeros((r, c, oh, ow))
-    for sel, v in out:
-        result = result.index_copy(0, sel, v)
-    return result
+    cols = idx + (batch * (h * w))[:, None, None, None]
+    a = torch.zeros(r * oh * ow, features.shape[0] * h * w, dtype=features.dtype, device=features.device)
+    a.index_put_((rows.reshape(-1), cols.reshape(-1)), wts.reshape(-1) / (sr * sr), accumulate=True)
+    flat = features.permute(0, 2, 3, 1).reshape(-1, c)  # (B·H·W, C)
+    return (a @ flat).reshape(r, oh, ow, c).permute(0, 3, 1, 2)

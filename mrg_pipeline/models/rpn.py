@@ -35,9 +35,9 @@ class RPNConfig:
     pos_fraction: float = 0.5
     border: float = 16.0
     nms_iou: float = 0.7
-    pre_nms_train: int = 1000
+    pre_nms_train: int = 600
     post_nms_train: int = 96
-    pre_nms_test: int = 600
+    pre_nms_test: int = 300
     post_nms_test: int = 48
     min_size: float = 6.0
 

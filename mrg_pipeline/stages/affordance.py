@@ -15,7 +15,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   :data:`POINT_CHOICES`: ``centroid`` (the paper's midpoint: the region pixel nearest the
   region's mean pixel), ``medoid`` (the region pixel minimising the summed distance to all
   others) or ``peak`` (the maximum of the region's distance transform: the point deepest
-  inside it).
+  inside it). A food (no grasp part) is grasped at the middle of its ridge instead
+  (:func:`_ridge_point`): the middle of its visible surface lies on the camera's side.
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value), signed to point from the
   grasp region toward the grasped object's functional part (or +x when there is none).
@@ -32,7 +33,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
   effect region); the offset from the grasp point to the functional part's centroid and that
   part's half width across the grasp axis; the held object's footprint centre (its points'
-  horizontal bounding-box centre, on the table) and rim radius (half its ``pour`` region's
+  horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
+  handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers); the functional part's half length along the grasp
   axis (horizontal).
 """

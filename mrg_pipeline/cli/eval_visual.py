@@ -1,0 +1,79 @@
+"""``mrg-eval-visual``: the paper's Table II (PR@1, PR@5, RR@1, RR@5) for AR-Net checkpoints on a dataset."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Sequence
+
+from mrg_pipeline.cli._common import run_main
+from mrg_pipeline.errors import MrgError
+
+PROG = "mrg-eval-visual"
+
+
+def default_checkpoints() -> list[Path]:
+    """The shipped checkpoints (``mrg_pipeline/models/checkpoints/arnet-*.safetensors``), one per variant."""
+    root = Path(__file__).resolve().parent.parent / "models" / "checkpoints"
+    order = {"base": 0, "att": 1, "ct": 2, "att+ct": 3}
+    found = sorted(root.glob("arnet-*.safetensors"), key=lambda p: order.get(p.stem[len("arnet-"):], 9))
+    return found
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Evaluate AR-Net checkpoints on a dataset rendered by mrg-dataset: phrase and relationship "
+        "detection recall at 1 and 5 (Lu et al. 2016 protocol, IoU >= 0.5 with the +1 convention), one row per checkpoint.",
+    )
+    p.add_argument("--data", type=Path, action="append", required=True,
+                   help="dataset folder (repeat for several: e.g. test, intra, inter)")
+    p.add_argument("--checkpoint", type=Path, action="append",
+                   help="checkpoint(s) to evaluate (repeatable; default: the shipped ones, one per variant)")
+    p.add_argument("--max-images", type=int, default=0, help="evaluate only the first N images; 0 = all")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1, fastest on a shared machine; 0 = torch's default)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _body(argv: Sequence[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    import torch
+
+    from mrg_pipeline.models.checkpoint import load_arnet
+    from mrg_pipeline.models.data import load_dataset
+    from mrg_pipeline.models.eval import evaluate, format_table
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    checkpoints = args.checkpoint or default_checkpoints()
+    if not checkpoints:
+        raise MrgError("no checkpoint given and none shipped in mrg_pipeline/models/checkpoints (train one with mrg-train arnet)")
+    datasets = [load_dataset(d, limit=args.max_images or None) for d in args.data]
+    nets = [(p, *load_arnet(p)) for p in checkpoints]
+    variants = [meta["variant"] for _, _, meta in nets]
+    unique = len(set(variants)) == len(variants)
+    result = []
+    for ds in datasets:
+        rows = []
+        for path, net, meta in nets:
+            m = evaluate(net, ds.records, progress=not args.quiet, desc=f"{ds.index.get('split')} {meta['variant']}")
+            rows.append((meta["variant"] if unique else f"{meta['variant']} {path.stem}", m))
+            result.append({"data": str(ds.root), "split": ds.index.get("split"), "checkpoint": str(path),
+                           "variant": meta["variant"], "hash": meta["hash"], **m})
+        if args.format == "table":
+            print(format_table(rows, f"{ds.index.get('split')} ({ds.root}, {len(ds.records)} images)"))
+            print()
+    if args.format == "json":
+        print(json.dumps(result, indent=1))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run_main(PROG, _body, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,96 @@
+"""The paper's Table II on a dataset: PR@1, PR@5, RR@1, RR@5 (DESIGN §10, Lu et al. 2016).
+
+For every image the model's graph (every triplet after triplet NMS, each ordered pair's top-1
+relation) is matched against the GT MRG of the visible objects with
+:mod:`mrg_pipeline.scoring.matching`: the top-k triplets by score, greedy one-to-one matching,
+IoU ≥ 0.5 with the ``+1`` convention, micro-averaged over the set. No graph constraint beyond
+the model's own top-1 relation per pair (``per_pair=None``).
+
+:func:`choose_threshold` picks the score threshold τ that forms the MRG (the edges an episode's
+task recognition uses): the τ maximising F1 of relationship detection over training images,
+where a triplet is a true positive when the greedy matching over *all* of the image's triplets
+matches it.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from mrg_pipeline.models.data import ImageRecord, read_rgb
+from mrg_pipeline.scoring.matching import ImageRelations, image_from_graphs, match_image, recall_at_k, top_k
+
+TABLE_COLUMNS = ("PR@1", "PR@5", "RR@1", "RR@5")
+
+
+def predict_images(net, records: Sequence[ImageRecord], progress: bool = False, desc: str = "eval") -> tuple[list[ImageRelations], list[float]]:
+    """The (GT, predicted) triplets of every image and the model's seconds per image."""
+    from tqdm import tqdm
+
+    out, times = [], []
+    for r in tqdm(records, desc=desc, unit="img", disable=not progress):
+        rgb = read_rgb(r.image_path)
+        t0 = time.perf_counter()
+        graph = net.build_graph(rgb)
+        times.append(time.perf_counter() - t0)
+        out.append(image_from_graphs(r.gt_graph(), graph))
+    return out, times
+
+
+def table_metrics(images: Iterable[ImageRelations], iou_threshold: float = 0.5) -> dict[str, float | None]:
+    images = list(images)
+    res: dict[str, float | None] = {}
+    for k in (1, 5):
+        pr = recall_at_k(images, k, iou_threshold, phrase=True)
+        rr = recall_at_k(images, k, iou_threshold, phrase=False)
+        res[f"PR@{k}"] = None if pr.value is None else 100.0 * pr.value
+        res[f"RR@{k}"] = None if rr.value is None else 100.0 * rr.value
+    res["gt"] = sum(len(i.gt) for i in images)
+    res["images"] = len(images)
+    return res
+
+
+def evaluate(net, records: Sequence[ImageRecord], progress: bool = False, desc: str = "eval") -> dict[str, float | None]:
+    """Table II metrics (percent) of ``net`` on ``records``, with the median inference time."""
+    images, times = predict_images(net, records, progress, desc)
+    res = table_metrics(images)
+    res["ms_per_image_median"] = 1000.0 * float(np.median(times)) if times else None
+    return res
+
+
+def choose_threshold(images: Sequence[ImageRelations], iou_threshold: float = 0.5) -> tuple[float, dict[str, float]]:
+    """τ maximising relationship-detection F1 over ``images``; ``(τ, {precision, recall, f1})``."""
+    scored: list[tuple[float, bool]] = []
+    n_gt = 0
+    for im in images:
+        n_gt += len(im.gt)
+        if not im.predictions:
+            continue
+        ranked = top_k(im.predictions, len(im.predictions))
+        matches = match_image(im.gt, ranked, iou_threshold)
+        scored += [(p.score, m is not None) for p, m in zip(ranked, matches)]
+    if not scored or n_gt == 0:
+        return 0.5, {"precision": 0.0, "recall": 0.0, "f1": 0.0}
+    scored.sort(key=lambda t: -t[0])
+    scores = np.array([s for s, _ in scored])
+    tp = np.cumsum([m for _, m in scored])
+    n = np.arange(1, len(scored) + 1)
+    prec, rec = tp / n, tp / n_gt
+    f1 = np.where(prec + rec > 0, 2 * prec * rec / np.maximum(prec + rec, 1e-12), 0.0)
+    best = int(np.argmax(f1))
+    # the threshold halfway to the next lower score, so that the best prefix is exactly kept
+    tau = float(scores[best] if best + 1 == len(scores) else 0.5 * (scores[best] + scores[best + 1]))
+    return tau, {"precision": float(prec[best]), "recall": float(rec[best]), "f1": float(f1[best])}
+
+
+def format_table(rows: Sequence[tuple[str, dict]], title: str = "") -> str:
+    """A plain-text Table II: one row per (name, metrics)."""
+    head = f"{'method':<18}" + "".join(f"{c:>9}" for c in TABLE_COLUMNS) + f"{'GT':>7}{'ms/img':>9}"
+    lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]
+    for name, m in rows:
+        vals = "".join(f"{m[c]:>9.2f}" if m.get(c) is not None else f"{'-':>9}" for c in TABLE_COLUMNS)
+        ms = m.get("ms_per_image_median")
+        lines.append(f"{name:<18}{vals}{m.get('gt', 0):>7}{(f'{ms:.0f}' if ms is not None else '-'):>9}")
+    return "\n".join(lines)

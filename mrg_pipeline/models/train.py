@@ -1,0 +1,218 @@
+"""Training AR-Net on a ``mrg-dataset`` folder: one command, resumable, deterministic.
+
+Schedule (the paper's §IV, scaled to the number of epochs): Adam (β₁ = 0.9, weight decay
+1e-5), learning rate 1e-3 multiplied by 0.1 every ``ceil(epochs / 3)`` epochs (the paper: every
+5 of 15), one image per step, horizontal flips with probability 0.5, the RPN and every head
+trained jointly (``rpn_only_epochs`` trains the RPN alone first, as the paper does; default 0,
+since GT boxes are added to the RoIs from the first step). Losses: RPN objectness + box,
+detection objectness + box, attribute (variants ``att``/``att+ct``) and relation.
+
+Determinism: epoch *e* visits the images in the permutation of ``torch.Generator(seed·1000 +
+e)`` (the flips come from the same generator), and step *t*'s samplers use
+``torch.Generator(seed·10⁶ + t)``; so a run resumed from its state continues exactly as if it
+had not stopped (on the same machine and device).
+
+Files, beside ``--out NAME.safetensors``:
+
+* ``NAME.resume.safetensors`` / ``NAME.resume.json`` — the state, written every ``save_every``
+  steps and at each epoch's end; a rerun of the same command resumes from it (``--restart``
+  starts over); removed when training finishes;
+* ``NAME.log.jsonl`` — one JSON line every ``log_every`` steps (mean losses, lr, s/step) and one
+  per epoch;
+* ``NAME.safetensors`` + ``NAME.json`` — the final model (float16 weights, a few MB), with its
+  config, training config, data hash, the MRG threshold τ chosen on training images
+  (:func:`mrg_pipeline.models.eval.choose_threshold`) and training metrics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from mrg_pipeline.errors import MrgError
+from mrg_pipeline.models import checkpoint as ckpt
+from mrg_pipeline.models.arnet import ARNet, ARNetConfig, check_variant
+from mrg_pipeline.models.data import ARNetDataset, flip_horizontal, load_dataset
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 15
+    lr: float = 1e-3
+    weight_decay: float = 1e-5
+    lr_gamma: float = 0.1
+    lr_step_epochs: int = 0  # 0: ceil(epochs / 3)
+    rpn_only_epochs: int = 0
+    flip: bool = True
+    seed: int = 0
+    max_images: int = 0  # 0: all
+    max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
+    save_every: int = 200
+    log_every: int = 10
+    threshold_images: int = 100
+    grad_clip: float = 10.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+#: Settings that may change between a run and its resumption.
+RUN_INDEPENDENT = ("max_steps", "save_every", "log_every", "threshold_images")
+
+
+def default_device() -> torch.device:
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+def lr_at(cfg: TrainConfig, epoch: int) -> float:
+    step = cfg.lr_step_epochs or max(1, math.ceil(cfg.epochs / 3))
+    return cfg.lr * (cfg.lr_gamma ** (epoch // step))
+
+
+def _truncate_log(path: Path, iteration: int) -> None:
+    if not path.exists():
+        return
+    keep = []
+    for line in path.read_text().splitlines():
+        try:
+            if json.loads(line).get("step", 0) <= iteration:
+                keep.append(line)
+        except json.JSONDecodeError:
+            continue
+    path.write_text("".join(k + "\n" for k in keep))
+
+
+def log_path(out: Path) -> Path:
+    out = Path(out)
+    return out.with_name(out.with_suffix("").name + ".log.jsonl")
+
+
+def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config: TrainConfig = TrainConfig(),
+          model_config: ARNetConfig | None = None, restart: bool = False, progress: bool = True,
+          device: torch.device | None = None) -> dict[str, Any]:
+    """Train (or resume training) and write the checkpoint; returns its metadata."""
+    from tqdm import tqdm
+
+    check_variant(variant)
+    out = Path(out)
+    if out.suffix != ".safetensors":
+        raise MrgError(f"--out must name a .safetensors file, got {out}")
+    device = device or default_device()
+    data = load_dataset(data_dir, limit=config.max_images or None)
+    if not data.records:
+        raise MrgError(f"{data_dir} holds no images")
+    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant)
+    torch.manual_seed(config.seed)
+    net = ARNet(mcfg).to(device)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), weight_decay=config.weight_decay)
+    identity = {k: v for k, v in config.to_dict().items() if k not in RUN_INDEPENDENT}
+    run_id = {"variant": variant, "model_config": mcfg.to_dict(), "train_config": identity, "data_hash": data.data_hash,
+              "images": len(data.records)}
+    logp = log_path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    start_epoch, start_pos, step = 0, 0, 0
+    if restart:
+        for p in (*ckpt.resume_paths(out), logp):
+            p.unlink(missing_ok=True)
+    else:
+        info = ckpt.read_state_info(out)
+        if info is not None:
+            if info.get("run") != json.loads(json.dumps(run_id)):
+                raise MrgError(f"{ckpt.resume_paths(out)[1]} is the state of another training run (other data, variant or "
+                               "settings); pass --restart to start over or choose another --out")
+            info = ckpt.load_state(out, net, opt)
+            start_epoch, start_pos, step = info["epoch"], info["position"], info["step"]
+            _truncate_log(logp, step)
+    ds = ARNetDataset(data.records, mcfg.input_scale)
+    n = len(ds)
+    total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
+    t_start = time.perf_counter()
+    sums: dict[str, float] = {}
+    count = 0
+    t_log = time.perf_counter()
+    bar = tqdm(total=total_steps, initial=min(step, total_steps), desc=f"mrg-train arnet {variant}", unit="step",
+               disable=not progress)
+    logf = logp.open("a")
+
+    def save(epoch: int, position: int) -> None:
+        ckpt.save_state(out, net, opt, {"run": run_id, "epoch": epoch, "position": position, "step": step})
+
+    net.train()
+    done = step >= total_steps
+    epoch_losses: list[float] = []
+    for epoch in range(start_epoch, config.epochs):
+        if done:
+            break
+        for g in opt.param_groups:
+            g["lr"] = lr_at(config, epoch)
+        gen = torch.Generator().manual_seed(config.seed * 1000 + epoch)
+        perm = torch.randperm(n, generator=gen).tolist()
+        flips = (torch.rand(n, generator=gen) < 0.5).tolist()
+        rpn_only = epoch < config.rpn_only_epochs
+        for pos in range(start_pos if epoch == start_epoch else 0, n):
+            i = perm[pos]
+            image, target, rec = ds[i]
+            if config.flip and flips[pos]:
+                image, target = flip_horizontal(image, target, rec.width)
+            sgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step)
+            losses = net.forward_train(image.unsqueeze(0).to(device), [target], rec.width, rec.height, sgen, rpn_only)
+            opt.zero_grad(set_to_none=True)
+            losses["total"].backward()
+            if config.grad_clip:
+                torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
+            opt.step()
+            step += 1
+            count += 1
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
+            epoch_losses.append(float(losses["total"].detach()))
+            bar.update(1)
+            if step % config.log_every == 0 or step == total_steps:
+                now = time.perf_counter()
+                entry = {"step": step, "epoch": epoch, "lr": opt.param_groups[0]["lr"],
+                         "s_per_step": (now - t_log) / count, **{k: v / count for k, v in sums.items()}}
+                logf.write(json.dumps(entry) + "\n")
+                logf.flush()
+                bar.set_postfix(loss=f"{entry['total']:.3f}", rel=f"{entry['relation']:.3f}")
+                sums, count, t_log = {}, 0, now
+            if step % config.save_every == 0:
+                save(epoch, pos + 1)
+            if step >= total_steps:
+                done = True
+                break
+        completed = not done or pos + 1 == n  # stopped by max_steps in the middle of the epoch: no summary
+        if epoch_losses and completed:
+            logf.write(json.dumps({"step": step, "epoch_end": epoch,
+                                   "mean_total": sum(epoch_losses) / len(epoch_losses)}) + "\n")
+            logf.flush()
+        epoch_losses = []
+        save(epoch + 1 if not done else epoch, 0 if not done else pos + 1)
+    bar.close()
+    logf.close()
+    train_s = time.perf_counter() - t_start
+
+    # the MRG threshold, on training images
+    from mrg_pipeline.models.eval import choose_threshold, predict_images, table_metrics
+
+    net.eval()
+    sub = data.records[: config.threshold_images]
+    images, times = predict_images(net, sub, progress, desc="threshold")
+    tau, prf = choose_threshold(images)
+    metrics = {"train_subset": table_metrics(images), "threshold_fit": prf,
+               "train_seconds_this_run": train_s, "steps": step,
+               "cpu_ms_per_image_median": 1000.0 * sorted(times)[len(times) // 2] if times else None}
+    meta = {"variant": variant, "config": mcfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
+            "data": str(data_dir), "images": len(data.records), "threshold": tau, "metrics": metrics,
+            "device": str(device)}
+    meta["sha256"] = ckpt.save_checkpoint(out, net.state_dict(), meta, dtype=torch.float16)
+    if done and step >= config.epochs * n:
+        for p in ckpt.resume_paths(out):
+            p.unlink(missing_ok=True)
+    return meta

@@ -1,0 +1,160 @@
+"""AR-Net: the Context module, subgraph clustering, triplet NMS, forward passes and training steps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from mrg_pipeline.models.arnet import (VARIANTS, ARNet, ARNetConfig, ContextModule, all_pairs, cluster_subgraphs,
+                                       triplet_nms)
+from mrg_pipeline.types import Graph, Relation
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    """One torch thread: on a shared 2-core machine two threads are many times slower."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _context(seed=0):
+    torch.manual_seed(seed)
+    return ContextModule(obj_dim=6, sub_channels=8, key_dim=4, alpha_init=0.5)
+
+
+def test_context_module_shapes_and_attention_sums_to_one():
+    ctx = _context()
+    s = torch.randn(3, 8, 5, 5)
+    o = torch.randn(4, 6)
+    inside = torch.tensor([[True, True, False, False], [False, True, True, True], [True, False, False, False]])
+    s_hat, attn = ctx(s, o, inside)
+    assert s_hat.shape == (3, 8)
+    assert attn.shape == (3, 25, 4)
+    assert torch.allclose(attn.sum(dim=-1), torch.ones(3, 25))  # eq. 2: a softmax at every location
+    assert (attn[~inside[:, None, :].expand(3, 25, 4)] == 0).all()  # only the objects within the subgraph
+    assert (attn[inside[:, None, :].expand(3, 25, 4)] > 0).all()
+
+
+def test_context_module_is_equation_3():
+    ctx = _context(1)
+    s = torch.randn(1, 8, 5, 5)
+    o = torch.randn(2, 6)
+    inside = torch.tensor([[False, True]])  # one object: its attention is 1 everywhere
+    s_hat, _ = ctx(s, o, inside)
+    want = s.mean(dim=(2, 3))[0] + ctx.alpha * ctx.value(o[1])
+    assert torch.allclose(s_hat[0], want, atol=1e-6)
+    with torch.no_grad():
+        ctx.alpha.zero_()
+    assert torch.allclose(ctx(s, o, inside)[0], s.mean(dim=(2, 3)), atol=1e-6)
+
+
+def test_context_module_gradients_reach_alpha_and_features():
+    ctx = _context(2)
+    s = torch.randn(2, 8, 5, 5, requires_grad=True)
+    o = torch.randn(3, 6, requires_grad=True)
+    inside = torch.tensor([[True, True, False], [False, True, True]])
+    s_hat, _ = ctx(s, o, inside)
+    (s_hat ** 2).sum().backward()
+    assert ctx.alpha.grad is not None and ctx.alpha.grad.abs() > 0
+    assert s.grad.abs().sum() > 0 and o.grad.abs().sum() > 0
+    for p in (ctx.key.weight, ctx.query.weight, ctx.value.weight):
+        assert p.grad is not None and p.grad.abs().sum() > 0
+
+
+def test_subgraph_clustering_by_hand():
+    boxes = torch.tensor([
+        [0.0, 0.0, 99.0, 99.0],  # 0: score .5
+        [0.0, 0.0, 89.0, 99.0],  # 1: score .9 -> first centre; IoU(0, 1) = 0.9
+        [200.0, 0.0, 299.0, 99.0],  # 2: score .8 -> second centre (disjoint)
+        [40.0, 0.0, 139.0, 99.0],  # 3: score .7: IoU with 1 = 50/150 < .5, with 2 = 0 -> third centre
+        [45.0, 0.0, 144.0, 99.0],  # 4: score .6: IoU with 1 = 45/155, with 3 = 95/105 -> cluster of 3
+        [10.0, 0.0, 109.0, 99.0],  # 5: score .4: IoU with 1 = .8 (>= .5, first) and with 3 = .54 -> cluster of 1
+    ])
+    scores = torch.tensor([0.5, 0.9, 0.8, 0.7, 0.6, 0.4])
+    assign, centres = cluster_subgraphs(boxes, scores, 0.5)
+    assert centres.tolist() == [1, 2, 3]
+    assert assign.tolist() == [0, 0, 1, 2, 2, 0]
+    # a higher threshold splits: at 0.95 nothing merges
+    _, c = cluster_subgraphs(boxes, scores, 0.95)
+    assert len(c) == 6
+
+
+def test_triplet_nms_by_hand():
+    a = [0.0, 0.0, 99.0, 99.0]
+    a_shift = [10.0, 0.0, 109.0, 99.0]  # IoU with a = 90/110 = .82
+    b = [200.0, 0.0, 299.0, 99.0]
+    b_far = [260.0, 0.0, 359.0, 99.0]  # IoU with b = 40/160 = .25
+    subj = torch.tensor([a, a_shift, a_shift, a, b])
+    obj = torch.tensor([b, b, b, b_far, a])
+    rel = torch.tensor([1, 1, 2, 1, 1])
+    score = torch.tensor([0.9, 0.8, 0.7, 0.6, 0.5])
+    keep = triplet_nms(subj, obj, rel, score, 0.4)
+    # 1 duplicates 0 (same relation, both boxes overlap > .4); 2 has another relation;
+    # 3's object overlaps only .25; 4 is the reverse pair
+    assert keep.tolist() == [0, 2, 3, 4]
+    assert triplet_nms(subj, obj, rel, torch.tensor([0.1, 0.8, 0.7, 0.6, 0.5]), 0.4).tolist() == [1, 2, 3, 4]
+
+
+def test_all_pairs_is_the_directed_fc_graph():
+    p = all_pairs(4)
+    assert p.shape == (12, 2)
+    assert {tuple(x) for x in p.tolist()} == {(i, j) for i in range(4) for j in range(4) if i != j}
+
+
+def _tiny(variant):
+    torch.manual_seed(0)
+    return ARNet(ARNetConfig(variant=variant))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_forward_pass_of_each_variant_gives_a_graph(variant):
+    net = _tiny(variant)
+    assert (net.attribute is not None) == ("att" in variant.split("+"))
+    assert (net.context is not None) == ("ct" in variant.split("+"))
+    rgb = (np.random.default_rng(0).random((480, 640, 3)) * 255).astype(np.uint8)
+    g = net.build_graph(rgb, checkpoint="sha256:x", threshold=0.25)
+    assert isinstance(g, Graph) and g.method == "arnet" and g.threshold == 0.25 and g.checkpoint == "sha256:x"
+    assert 2 <= len(g.nodes) <= net.cfg.max_objects
+    assert g.edges
+    scores = [e.score for e in g.edges]
+    assert scores == sorted(scores, reverse=True)
+    for e in g.edges:
+        assert 0 <= e.subject < len(g.nodes) and 0 <= e.object < len(g.nodes) and e.subject != e.object
+        assert isinstance(e.relation, Relation) and 0.0 <= e.score <= 1.0
+    for n in g.nodes:
+        assert 0 <= n.box.x0 <= n.box.x1 <= 639 and 0 <= n.box.y0 <= n.box.y1 <= 479
+
+
+def _synthetic():
+    """A grey image with three coloured rectangles, their boxes, attributes and relations."""
+    img = np.full((480, 640, 3), 120, np.uint8)
+    boxes = [[100, 100, 219, 179], [320, 200, 439, 319], [80, 300, 159, 419]]
+    for (x0, y0, x1, y1), col in zip(boxes, [(220, 40, 40), (40, 200, 40), (40, 40, 220)]):
+        img[y0:y1 + 1, x0:x1 + 1] = col
+    rel = torch.zeros(3, 3, 6)
+    rel[0, 1, int(Relation.SCOOP) - 1] = 1
+    rel[1, 2, int(Relation.CONTAIN) - 1] = 1
+    attrs = torch.tensor([[1.0, 0, 0, 0, 0, 0], [0, 1, 0, 1, 0, 0], [0, 0, 0, 0, 0, 0]])
+    target = {"boxes": torch.tensor(boxes, dtype=torch.float32), "attributes": attrs,
+              "attribute_valid": torch.tensor([True, True, False]), "relations": rel}
+    return img, target
+
+
+def test_a_few_training_steps_lower_the_loss():
+    net = _tiny("att+ct")
+    img, target = _synthetic()
+    x = net.preprocess(img)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    losses = []
+    for step in range(8):
+        out = net.forward_train(x, [target], 640, 480, torch.Generator().manual_seed(step))
+        assert set(out) >= {"rpn_cls", "rpn_box", "obj_cls", "obj_box", "attribute", "relation", "total"}
+        opt.zero_grad()
+        out["total"].backward()
+        opt.step()
+        losses.append(float(out["total"].detach()))
+    assert np.mean(losses[-3:]) < 0.8 * np.mean(losses[:2])
+    assert net.context.alpha.grad is not None

@@ -1,0 +1,141 @@
+"""mrg-dataset: three rendered images of a split, their files and fields, masks vs boxes, determinism."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from mrg_pipeline.models.data import load_dataset
+from mrg_pipeline.models.dataset_gen import INDEX_SCHEMA, SCHEMA, generate, render_image
+from mrg_pipeline.scene.relations import RELATION_TABLE, category_relations
+from mrg_pipeline.types import AFFORDANCES
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ds")
+    index = generate(out, "train", 3, seed=5, progress=False)
+    return out, index
+
+
+def test_files_and_fields(dataset):
+    out, index = dataset
+    idx = json.loads((out / "index.json").read_text())
+    assert idx["schema"] == INDEX_SCHEMA and idx["count"] == 3 and idx["ids"] == ["000000", "000001", "000002"]
+    assert idx["split"] == "train" and idx["library_split"] == "seen" and len(idx["data_hash"]) == 64
+    total = 0
+    for iid in idx["ids"]:
+        ann = json.loads((out / "annotations" / f"{iid}.json").read_text())
+        assert ann["schema"] == SCHEMA and ann["id"] == iid and ann["width"] == 640 and ann["height"] == 480
+        for key in ("intrinsics", "camera_pose", "lighting", "scene", "rules_version", "files", "sha256", "objects", "relations"):
+            assert key in ann
+        for f in ann["files"].values():
+            assert (out / f).is_file()
+        assert 3 <= len(ann["objects"]) <= 7
+        assert ann["relations"], "every image has at least one GT relationship"
+        visible = {o["index"] for o in ann["objects"] if o["visible"]}
+        for t in ann["relations"]:
+            assert t["subject"] in visible and t["object"] in visible and t["subject"] != t["object"]
+            subj = ann["objects"][t["subject"]]
+            assert t["relation"] in subj["attributes"]
+            assert t["relation"] in ann["objects"][t["object"]]["roles"]
+        for o in ann["objects"]:
+            cr = category_relations(o["category"], o["kind"])
+            assert o["attributes"] == [r.label for r in sorted(cr.attributes)]
+            assert o["roles"] == [r.label for r in sorted(cr.roles)]
+            if o["kind"] == "tool":
+                assert o["category"] in RELATION_TABLE
+        total += len(ann["relations"])
+    assert idx["relationships"] == total
+
+
+def test_boxes_are_the_tight_boxes_of_the_masks(dataset):
+    out, _ = dataset
+    for p in sorted((out / "annotations").glob("*.json")):
+        ann = json.loads(p.read_text())
+        inst = cv2.imread(str(out / ann["files"]["instance_mask"]), cv2.IMREAD_UNCHANGED)
+        parts = cv2.imread(str(out / ann["files"]["part_mask"]), cv2.IMREAD_UNCHANGED)
+        depth = cv2.imread(str(out / ann["files"]["depth"]), cv2.IMREAD_UNCHANGED)
+        rgb = cv2.imread(str(out / ann["files"]["image"]), cv2.IMREAD_COLOR)
+        assert inst.shape == parts.shape == depth.shape == (480, 640) and rgb.shape == (480, 640, 3)
+        assert depth.dtype == np.uint16 and parts.max() < len(AFFORDANCES)
+        for o in ann["objects"]:
+            mask = inst == o["index"] + 1
+            assert int(mask.sum()) == o["pixels"]
+            if o["box"] is None:
+                assert not mask.any()
+                continue
+            ys, xs = np.nonzero(mask)
+            assert o["box"] == [float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max())]
+            assert (parts[mask] > 0).mean() > 0.5  # the object's pixels carry affordance parts
+        assert (parts[inst == 0] == 0).all()
+
+
+def test_reader_gives_visible_objects_and_relations(dataset):
+    out, _ = dataset
+    data = load_dataset(out)
+    assert len(data.records) == 3 and data.data_hash
+    for r in data.records:
+        ann = r.annotation
+        vis = [o for o in ann["objects"] if o["visible"]]
+        assert r.boxes.shape == (len(vis), 4)
+        assert len(r.relations) == len(ann["relations"])
+        g = r.gt_graph()
+        assert len(g.nodes) == len(vis) and len(g.edges) == len(r.relations)
+        for k, o in enumerate(vis):
+            assert bool(r.attribute_valid[k]) == bool(o["attributes"])
+
+
+def test_deterministic_per_seed_and_resumable(dataset):
+    out, _ = dataset
+    again = render_image("train", 2, seed=5)
+    saved = json.loads((out / "annotations" / "000002.json").read_text())
+    saved.pop("sha256")
+    assert json.loads(json.dumps(again.annotation)) == saved
+    rgb = cv2.imread(str(out / saved["files"]["image"]), cv2.IMREAD_COLOR)[:, :, ::-1]
+    assert np.array_equal(rgb, again.rgb)
+    # re-running the same command renders nothing new
+    index = generate(out, "train", 3, seed=5, progress=False)
+    assert index["rendered_now"] == 0
+
+
+def test_training_on_the_rendered_images_resumes_exactly(dataset, tmp_path):
+    """mrg-train's loop on the 3 images: 4 steps at once equal 2 steps, a stop, and 2 more."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        _train_and_resume(dataset, tmp_path)
+    finally:
+        torch.set_num_threads(before)
+
+
+def _train_and_resume(dataset, tmp_path):
+    import torch
+    from safetensors.torch import load_file
+
+    from mrg_pipeline.errors import MrgError
+    from mrg_pipeline.models.checkpoint import load_arnet, resume_paths
+    from mrg_pipeline.models.train import TrainConfig, log_path, train
+
+    out, _ = dataset
+    a, b = tmp_path / "a.safetensors", tmp_path / "b.safetensors"
+    cfg = TrainConfig(epochs=2, max_steps=4, save_every=1, log_every=1, threshold_images=3)
+    meta = train(out, a, "att+ct", cfg, progress=False, device=torch.device("cpu"))
+    train(out, b, "att+ct", TrainConfig(**{**cfg.to_dict(), "max_steps": 2}), progress=False, device=torch.device("cpu"))
+    assert all(p.exists() for p in resume_paths(b))
+    train(out, b, "att+ct", cfg, progress=False, device=torch.device("cpu"))
+    wa, wb = load_file(str(a)), load_file(str(b))
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    steps = [json.loads(line)["step"] for line in log_path(b).read_text().splitlines()]
+    assert steps == sorted(steps) and steps[-1] == 4
+    net, m = load_arnet(a)
+    assert m["variant"] == "att+ct" and 0.0 <= m["threshold"] <= 1.0 and m["data_hash"] == meta["data_hash"]
+    # a state of another run is refused, in one line
+    with pytest.raises(MrgError) as e:
+        train(out, b, "base", cfg, progress=False, device=torch.device("cpu"))
+    assert "another training run" in str(e.value) and "\n" not in str(e.value)
