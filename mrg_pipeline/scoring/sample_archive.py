@@ -159,8 +159,8 @@ def downscale_episode(
     return rewrite_episode(source, dest, smaller, info=info)
 
 
-#: The scenes × methods of ``episodes/archive``: one scene per split and task relation mix.
-ARCHIVE_SCENES = ("kitchen-demo", "paper-seen-08", "paper-intra-02", "paper-inter-03")
+#: The scenes × methods of ``episodes/archive``: one scene per split, four task relations.
+ARCHIVE_SCENES = ("kitchen-demo", "paper-seen-06", "paper-intra-03", "paper-inter-08")
 ARCHIVE_METHODS = ("oracle", "arnet")
 
 
