@@ -47,7 +47,6 @@ WORLD_FRAME = "world"
 CAMERA_FRAME = "camera_color_optical_frame"
 #: Camera frames recorded during execution, for replay (every n-th 50 Hz state sample: 2 Hz).
 CAMERA_EVERY_SAMPLES = 25
-NOT_AVAILABLE = "{what} is not implemented in mrg-pipeline {version} yet; nothing was run or faked"
 
 ProgressFn = Callable[[str, str, float], None]  # (stage, status, wall seconds)
 
@@ -133,8 +132,10 @@ class _Recorder:
 class _Episode:
     """One run: the state the stages hand on, and one method per stage."""
 
-    def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder):
+    def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder,
+                 variant: str | None = None, checkpoint: str | None = None):
         self.spec, self.method_name, self.physics, self.criteria, self.rec = spec, method, physics, criteria, rec
+        self.variant, self.checkpoint = variant, checkpoint
         self.settle: SettleReport | None = None
         self.outcome: Outcome | None = None
 
@@ -161,13 +162,15 @@ class _Episode:
         # ---- mrg
         t0 = time.perf_counter()
         try:
-            method = make_method(self.method_name, ground_truth=gt)
-        except MethodUnavailable:
+            method = make_method(self.method_name, ground_truth=gt, variant=self.variant, checkpoint=self.checkpoint)
+        except MethodUnavailable as err:
             rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
-            finish("not available", NOT_AVAILABLE.format(what=f"method {self.method_name!r}", version=__version__))
+            finish("not available", f"{err}; nothing was run or faked")
             return
+        rec.writer.write_metadata("method", {"name": method.name, "variant": method.variant, "checkpoint": method.checkpoint,
+                                             "affordance": method.affordance_method})
         graph = method.build_mrg(cap)
-        rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph), ts)
+        rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph, variant=method.variant), ts)
         rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0, f"{len(graph.nodes)} nodes, {len(graph.edges)} edges")
 
         # ---- recognition
@@ -189,7 +192,7 @@ class _Episode:
             end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),
                       "no affordance points")
             return
-        rec(topics.AFFORDANCE, lambda: encode.affordance_msg(points, scene.task, method.name, method.checkpoint), ts)
+        rec(topics.AFFORDANCE, lambda: encode.affordance_msg(points, scene.task, method.affordance_method, method.checkpoint), ts)
         rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0,
                   f"grasp {points.grasped} at {np.round(points.grasp_point, 3).tolist()}, effect on {points.effect_part}")
 
@@ -277,6 +280,8 @@ def run_episode(
     progress: ProgressFn | None = None,
     physics: PhysicsConfig = PhysicsConfig(),
     criteria: Criteria | None = None,
+    variant: str | None = None,
+    checkpoint: str | None = None,
 ) -> EpisodeResult:
     """Run one episode of ``spec`` with ``method`` and write it to ``out`` (``.mcap``)."""
     if method not in METHODS:
@@ -306,7 +311,7 @@ def run_episode(
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out, meta)
     rec = _Recorder(writer, progress or (lambda stage, status, wall: None))
-    episode = _Episode(spec, method, physics, criteria, rec)
+    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint)
     with writer:
         episode.run(scene, scene_wall)
         o = episode.outcome

@@ -28,6 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scene", default=DEFAULT_SCENE, help=f"scene name in episodes/scenes, suite scene name, or a YAML file (default: {DEFAULT_SCENE})")
     p.add_argument("--method", default="arnet", help=f"MRG method: {', '.join(METHODS)} (default: arnet)")
+    p.add_argument("--variant", choices=("base", "att", "ct", "att+ct"), help="AR-Net variant (default att+ct)")
+    p.add_argument("--checkpoint", help="AR-Net checkpoint (.safetensors; default: the shipped one of the variant)")
     p.add_argument("--seed", type=int, help="override the scene's seed (objects, placement, task, camera jitter)")
     p.add_argument("--task", help="override the task: auto, REL (e.g. scoop) or REL:SUBJECT:OBJECT (object indices)")
     p.add_argument("--out", type=Path, help="output .mcap file or directory (default: episodes/runs/<scene>/)")
@@ -86,7 +88,7 @@ def _body(argv: Sequence[str] | None) -> int:
             print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
 
     try:
-        result = run_episode(spec, args.method, out, progress=progress)
+        result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint)
     except KeyboardInterrupt:
         print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
         return 130

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
+from mrg_pipeline import __version__
 from mrg_pipeline.errors import MrgError, UnknownNameError
 from mrg_pipeline.stages.affordance import PartMask
 from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
@@ -24,6 +25,8 @@ class MethodUnavailable(MrgError):
 class Method(Protocol):
     name: str
     checkpoint: str
+    variant: str
+    affordance_method: str  # what produced the part masks ("gt-parts" for the oracle's)
 
     def build_mrg(self, capture: Capture) -> Graph:
         """The MRG of the capture: nodes (boxes, scores) and every edge after triplet NMS."""
@@ -32,8 +35,17 @@ class Method(Protocol):
         """Affordance parts of the crop ``box`` of the capture."""
 
 
-def make_method(name: str, ground_truth: GroundTruth | None = None) -> Method:
-    """The method called ``name``; the oracle needs the capture's ground truth."""
+def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str | None = None,
+                checkpoint: str | None = None) -> Method:
+    """The method called ``name``. The oracle needs the capture's ground truth; AR-Net uses it
+    only for the affordance parts, until the learned segmenter exists (issue 5)."""
+    if name == "arnet":
+        from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, ARNetMethod, default_checkpoint
+
+        path = checkpoint or default_checkpoint(variant or DEFAULT_VARIANT)
+        if checkpoint is None and not default_checkpoint(variant or DEFAULT_VARIANT).exists():
+            raise MethodUnavailable(f"no shipped AR-Net checkpoint {path.name} yet (train one with mrg-train arnet)")
+        return ARNetMethod(variant or DEFAULT_VARIANT, path, ground_truth)
     if name == "oracle":
         from mrg_pipeline.methods.oracle import OracleMethod
 
@@ -41,5 +53,5 @@ def make_method(name: str, ground_truth: GroundTruth | None = None) -> Method:
             raise MrgError("the oracle method needs the capture's ground truth")
         return OracleMethod(ground_truth)
     if name in METHODS:
-        raise MethodUnavailable(f"method {name!r} is not implemented in this version yet (try --method oracle)")
+        raise MethodUnavailable(f"method {name!r} is not implemented in mrg-pipeline {__version__} yet (try --method oracle)")
     raise UnknownNameError(f"unknown method {name!r} (known: {', '.join(METHODS)})")

@@ -17,6 +17,8 @@ from mrg_pipeline.types import Box, Capture, GroundTruth, Graph, GraphEdge, Grap
 class OracleMethod:
     name = "oracle"
     checkpoint = ""
+    variant = ""
+    affordance_method = "gt-parts"
 
     def __init__(self, ground_truth: GroundTruth) -> None:
         self.gt = ground_truth
