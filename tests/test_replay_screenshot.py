@@ -71,29 +71,42 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             proc.wait(timeout=10)
 
 
-def test_viewer_screenshot_of_a_replay_is_not_blank(tmp_path: Path) -> None:
+@pytest.fixture
+def screen(tmp_path: Path):
+    """A private Xvfb display: yields (display number, ImageMagick convert, rerun CLI)."""
     rerun, convert = _tool("rerun"), shutil.which("convert") or shutil.which("magick")
     if not (shutil.which("Xvfb") and shutil.which("xwd") and convert and rerun):
         pytest.skip("needs Xvfb, xwd, ImageMagick and the rerun CLI")
-    mcap = write_synthetic_episode(tmp_path / "ep.mcap", steps=30, image_every=15).path
-    rrd = tmp_path / "ep.rrd"
-    assert main([str(mcap), "--save", str(rrd), "--quiet"]) == 0
-
     display = _free_display()
     xvfb = subprocess.Popen(["Xvfb", f":{display}", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    viewer = None
     try:
         deadline = time.monotonic() + 10
         while not Path(f"/tmp/.X11-unix/X{display}").exists():
             if xvfb.poll() is not None or time.monotonic() > deadline:
                 pytest.skip("Xvfb did not start")
             time.sleep(0.1)
-        env = dict(os.environ, DISPLAY=f":{display}", RUST_LOG="warn")
-        env.pop("WAYLAND_DISPLAY", None)
-        log = open(tmp_path / "viewer.log", "wb")
-        viewer = subprocess.Popen([rerun, "--port", "auto", "--window-size", f"{SCREEN[0]}x{SCREEN[1]}", str(rrd)],
-                                  stdout=log, stderr=subprocess.STDOUT, env=env)
+        yield display, convert, rerun
+    finally:
+        _stop(xvfb)
+
+
+def _viewer(rerun: str, display: int, folder: Path, args: list[str], **env_extra: str) -> subprocess.Popen[bytes]:
+    """Start a Rerun viewer on ``display`` with ``args``; its output goes to ``viewer.log``."""
+    env = dict(os.environ, DISPLAY=f":{display}", RUST_LOG="warn", **env_extra)
+    env.pop("WAYLAND_DISPLAY", None)
+    log = open(folder / "viewer.log", "wb")  # noqa: SIM115 - the viewer process owns it
+    return subprocess.Popen([rerun, "--window-size", f"{SCREEN[0]}x{SCREEN[1]}", *args],
+                            stdout=log, stderr=subprocess.STDOUT, env=env)
+
+
+def test_viewer_screenshot_of_a_replay_is_not_blank(tmp_path: Path, screen) -> None:
+    display, convert, rerun = screen
+    mcap = write_synthetic_episode(tmp_path / "ep.mcap", steps=30, image_every=15).path
+    rrd = tmp_path / "ep.rrd"
+    assert main([str(mcap), "--save", str(rrd), "--quiet"]) == 0
+    viewer = _viewer(rerun, display, tmp_path, ["--port", "auto", str(rrd)])
+    try:
         best = (0.0, 0)
         deadline = time.monotonic() + VIEWER_TIMEOUT_S
         while time.monotonic() < deadline:
@@ -108,9 +121,7 @@ def test_viewer_screenshot_of_a_replay_is_not_blank(tmp_path: Path) -> None:
                 break
         assert best[0] > 20 and best[1] > 20, f"screenshot looks blank: grey std {best[0]:.1f}, {best[1]} colours"
     finally:
-        if viewer is not None:
-            _stop(viewer)
-        _stop(xvfb)
+        _stop(viewer)
 
 
 def _free_port() -> int:
@@ -126,7 +137,7 @@ def _region(img: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.n
     return img[int(y0 * h):int(y1 * h), int(x0 * w):int(x1 * w)]
 
 
-def test_spawn_shows_the_camera_view_over_a_stale_persisted_blueprint(tmp_path: Path,
+def test_spawn_shows_the_camera_view_over_a_stale_persisted_blueprint(tmp_path: Path, screen,
                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     """Regression (defect: "camera + MRG" said "No data available" with ``--spawn`` only).
 
@@ -136,37 +147,22 @@ def test_spawn_shows_the_camera_view_over_a_stale_persisted_blueprint(tmp_path: 
     private data folder holding such a stale blueprint; ``mrg-replay --spawn`` must still show
     the camera image (the top-right view has the colourful synthetic image, not a blank panel).
     """
+    import socket
+
     from mrg_pipeline.replay import entities as E
     from mrg_pipeline.replay.blueprint import make_blueprint
     from mrg_pipeline.replay.load import open_episode
 
-    rerun, convert = _tool("rerun"), shutil.which("convert") or shutil.which("magick")
-    if not (shutil.which("Xvfb") and shutil.which("xwd") and convert and rerun):
-        pytest.skip("needs Xvfb, xwd, ImageMagick and the rerun CLI")
+    display, convert, rerun = screen
     mcap = write_synthetic_episode(tmp_path / "ep.mcap", steps=30, image_every=15).path
     data = tmp_path / "share"
     (data / "rerun" / "blueprints").mkdir(parents=True)
     with monkeypatch.context() as m:  # the layout of an older version: another image-plane frame
         m.setattr(E, "IMAGE_PLANE_FRAME", "camera_image_plane")
         make_blueprint(open_episode(mcap)[1]).save(E.APPLICATION_ID, data / "rerun" / "blueprints" / "mrg-replay.rbl")
-
-    display, port = _free_display(), _free_port()
-    xvfb = subprocess.Popen(["Xvfb", f":{display}", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    viewer = None
+    port = _free_port()
+    viewer = _viewer(rerun, display, tmp_path, ["--port", str(port)], XDG_DATA_HOME=str(data))
     try:
-        deadline = time.monotonic() + 10
-        while not Path(f"/tmp/.X11-unix/X{display}").exists():
-            if xvfb.poll() is not None or time.monotonic() > deadline:
-                pytest.skip("Xvfb did not start")
-            time.sleep(0.1)
-        env = dict(os.environ, DISPLAY=f":{display}", RUST_LOG="warn", XDG_DATA_HOME=str(data))
-        env.pop("WAYLAND_DISPLAY", None)
-        log = open(tmp_path / "viewer.log", "wb")
-        viewer = subprocess.Popen([rerun, "--port", str(port), "--window-size", f"{SCREEN[0]}x{SCREEN[1]}"],
-                                  stdout=log, stderr=subprocess.STDOUT, env=env)
-        import socket
-
         deadline = time.monotonic() + VIEWER_TIMEOUT_S
         while True:  # wait for the viewer's gRPC port, so that --spawn connects to this viewer
             with socket.socket() as s:
@@ -190,6 +186,4 @@ def test_spawn_shows_the_camera_view_over_a_stale_persisted_blueprint(tmp_path: 
                 break
         assert best > 30, f"the camera view looks empty (grey std {best:.1f}): a stale blueprint won?"
     finally:
-        if viewer is not None:
-            _stop(viewer)
-        _stop(xvfb)
+        _stop(viewer)
