@@ -69,6 +69,18 @@ def test_oracle_scoop_points_lie_on_the_right_parts(demo, choice):
     assert pts.target_top_z == pytest.approx(world.objects[1].model.height, abs=0.01)
 
 
+def test_contents_point_is_where_the_beads_lie(demo):
+    # the bowl's mask holes over its opening, lifted with depth, centre on its beads
+    world, cap, gt = demo
+    oracle = make_method("oracle", ground_truth=gt)
+    sub, obj = oracle.segment(cap, gt.boxes[0]), oracle.segment(cap, gt.boxes[1])
+    pts = affordance_points(Relation.SCOOP, sub, obj, cap)
+    assert pts.contents_point is not None
+    beads = world.bead_positions()
+    assert np.linalg.norm(np.array(pts.contents_point[:2]) - beads[:, :2].mean(axis=0)) < 0.01
+    assert pts.target_floor_z < pts.contents_point[2] < pts.target_top_z
+
+
 def test_contain_grasps_the_item_and_targets_the_container(demo):
     world, cap, gt = demo
     oracle = make_method("oracle", ground_truth=gt)

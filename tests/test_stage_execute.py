@@ -28,10 +28,10 @@ def _oracle_episode(scene_name: str, out: Path):
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES = {
-    "scoop": "the scooping tool drops from the hand or its head rides over the bead layer (physics unstable at 16 s)",
-    "cut": "the knife slips in the grasp during the press (70 mm drift: dropped)",
+    "scoop": "the head sweeps the bowl's empty middle (the beads lie to one side) and its tip jams into the far wall (physics unstable at 16 s)",
+    "cut": "the blade stops on the rigid apple's top (72% of its height, 20% needed) and the press pushes the knife out of the grasp (70 mm drift: dropped)",
     "wipe": "the stroke pushes only 25% of the crumbs off the surface (50% needed)",
-    "dump": "the pan, held by its handle, drops while flipping",
+    "dump": "the pan (0.44 kg, centre 12 cm from the handle grasp) turns about the closing axis and drops before the flip",
 }
 
 

@@ -134,6 +134,9 @@ class PrimitiveInputs:
       edge at rest (``None``: the part of ``functional_offset`` across the grasp axis).
     * ``held_center``: footprint centre of the held body (needed for rim grasps).
     * ``held_opening_radius``: rim radius of a held container (rim grasp, pour lip).
+    * ``held_body_radius``: body radius of a held container about ``held_center``.
+    * ``contents_point``: centroid of the target's seen contents (``None``: none seen). Not yet
+      used by a primitive (a scoop aimed at it is the next step: beads settle to one side).
     """
 
     relation: Relation
@@ -154,6 +157,7 @@ class PrimitiveInputs:
     held_opening_radius: float = 0.0
     grasp_part: str = "grasp"
     held_body_radius: float = 0.0
+    contents_point: Vec3 | None = None
 
     @property
     def rim_height(self) -> float:

@@ -37,6 +37,10 @@ points, in the image and in the world, using only the recorded depth and camera 
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers); the functional part's half length along the grasp
   axis (horizontal).
+* **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
+  that are not the target's (its mask's holes: what lies in it) whose depth lifts to a point
+  over its opening, above its floor and below its rim; their centroid. Beads settle to one
+  side of a bowl (not yet used by the scoop primitive, which still dips at the opening's centre).
 """
 
 from __future__ import annotations
@@ -113,6 +117,8 @@ class AffordancePoints:
     grasp_part: str = "grasp"
     #: A held container's body radius about ``held_center``, handle excluded (0: none).
     held_body_radius: float = 0.0
+    #: Centroid of the target's seen contents (``None``: none seen), see :func:`contents_point`.
+    contents_point: tuple[float, float, float] | None = None
 
 
 def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
@@ -210,6 +216,28 @@ def _ridge_point(pts: np.ndarray) -> np.ndarray:
     return ridge[int(np.argmin(((ridge[:, :2] - m) ** 2).sum(axis=1)))]
 
 
+#: Fewest hole pixels over a target's opening that count as seen contents.
+CONTENTS_MIN_PIXELS = 20
+
+
+def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: float, rim: float,
+                   capture: Capture) -> tuple[float, float, float] | None:
+    """Centroid of the target's contents: pixels of its crop outside its mask whose depth lifts
+    to within ``radius`` of ``centre`` (horizontally), above ``floor`` + 1 mm and below ``rim``."""
+    holes = target.labels == 0
+    if not holes.any() or radius <= 0:
+        return None
+    v, u = np.nonzero(holes)
+    pts, _ = lift_pixels(u + target.box.x0, v + target.box.y0, capture)
+    if len(pts) == 0:
+        return None
+    r = np.linalg.norm(pts[:, :2] - centre[:2], axis=1)
+    sel = (r < radius) & (pts[:, 2] > floor + 0.001) & (pts[:, 2] < rim)
+    if int(sel.sum()) < CONTENTS_MIN_PIXELS:
+        return None
+    return tuple(float(x) for x in pts[sel].mean(axis=0))
+
+
 def affordance_points(
     relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
 ) -> AffordancePoints:
@@ -264,6 +292,8 @@ def affordance_points(
     effect_pt = np.array([*(e_pts[:, :2].min(axis=0) + e_pts[:, :2].max(axis=0)) / 2, top])
     effect_px = project(effect_pt, capture)
     radius = float(np.max(np.ptp(e_pts[:, :2], axis=0)) / 2)
+    floor_z = float(np.percentile(e_pts[:, 2], 5))
+    contents = contents_point(target, effect_pt, radius, floor_z, top, capture)
     return AffordancePoints(
         relation=relation,
         grasped=grasped_name,
@@ -275,7 +305,7 @@ def affordance_points(
         effect_part=e_name,
         grasped_top_z=float(np.percentile(all_pts[:, 2], 99)) if len(all_pts) else float(grasp_pt[2]),
         target_top_z=top,
-        target_floor_z=float(np.percentile(e_pts[:, 2], 5)),
+        target_floor_z=floor_z,
         target_radius=radius,
         functional_offset=tuple(float(x) for x in offset),
         functional_half_width=half_width,
@@ -288,4 +318,5 @@ def affordance_points(
         object_mask=obj,
         grasp_part=g_name,
         held_body_radius=body_radius,
+        contents_point=contents,
     )  # type: ignore[arg-type]

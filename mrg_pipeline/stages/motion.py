@@ -34,6 +34,7 @@ def primitive_inputs(points: AffordancePoints) -> PrimitiveInputs:
         held_opening_radius=points.held_opening_radius,
         grasp_part=points.grasp_part,
         held_body_radius=points.held_body_radius,
+        contents_point=points.contents_point,
     )
 
 
