@@ -52,7 +52,7 @@ import numpy as np
 import qpsolvers
 
 from mrg_pipeline.errors import SimulationError
-from mrg_pipeline.motion.model import ARM_JOINTS, FINGER_JOINTS, TOOL_SITE, qpos_indices
+from mrg_pipeline.motion.model import ARM_JOINTS, FINGER_JOINTS, TOOL_SITE, qpos_indices, robot_spec
 from mrg_pipeline.sim.robot import HOME_Q
 from mrg_pipeline.sim.robot_description import ARM_JOINT_FACTS, ARM_VELOCITY_LIMIT, FINGER_TRAVEL, URDF_PATH
 from mrg_pipeline.types import Pose
@@ -117,12 +117,8 @@ def build_planning_model(urdf_path: Path | str = URDF_PATH, gripper_opening_m: f
     See the module docstring for the edits. Raises :class:`SimulationError` if the URDF is
     missing or does not compile.
     """
-    path = Path(urdf_path)
-    if not path.is_file():
-        raise SimulationError(f"robot description not found: {path} (run python -m mrg_pipeline.sim.robot_description)")
+    spec = robot_spec(urdf_path)
     try:
-        spec = mujoco.MjSpec.from_file(str(path))
-        spec.body(TOOL_SITE).add_site(name=TOOL_SITE)
         half = float(np.clip(gripper_opening_m, 0.0, 2.0 * FINGER_TRAVEL)) / 2.0
         for name in FINGER_JOINTS:
             joint = spec.joint(name)
@@ -137,7 +133,7 @@ def build_planning_model(urdf_path: Path | str = URDF_PATH, gripper_opening_m: f
         )
         return spec.compile()
     except (ValueError, AttributeError, KeyError) as err:
-        raise SimulationError(f"cannot build the planning model from {path}: {err}") from err
+        raise SimulationError(f"cannot build the planning model from {urdf_path}: {err}") from err
 
 
 def rotation_angle(r_a: np.ndarray, r_b: np.ndarray) -> float:

@@ -33,11 +33,10 @@ FINGER_JOINTS: tuple[str, ...] = FINGER_JOINT_NAMES
 TOOL_SITE = "tool_frame"
 
 
-def load_mujoco_model(urdf_path: Path | str = URDF_PATH) -> mujoco.MjModel:
-    """Compile the robot URDF into an ``MjModel`` with the ``tool_frame`` site.
+def robot_spec(urdf_path: Path | str = URDF_PATH) -> mujoco.MjSpec:
+    """The URDF as an editable ``MjSpec`` with the ``tool_frame`` site added.
 
-    The arm base is welded to the world at the origin (world = robot base frame); callers that
-    need the world pose of the base compose it themselves.
+    Raises :class:`SimulationError` when the file is missing or MuJoCo cannot read it.
     """
     path = Path(urdf_path)
     if not path.is_file():
@@ -45,10 +44,23 @@ def load_mujoco_model(urdf_path: Path | str = URDF_PATH) -> mujoco.MjModel:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
         spec.body(TOOL_SITE).add_site(name=TOOL_SITE)
+    except (ValueError, AttributeError) as err:
+        raise SimulationError(f"cannot read {path} in MuJoCo: {err}") from err
+    return spec
+
+
+def load_mujoco_model(urdf_path: Path | str = URDF_PATH) -> mujoco.MjModel:
+    """Compile the robot URDF into an ``MjModel`` with the ``tool_frame`` site.
+
+    The arm base is welded to the world at the origin (world = robot base frame); callers that
+    need the world pose of the base compose it themselves.
+    """
+    spec = robot_spec(urdf_path)
+    try:
         spec.add_exclude(bodyname1="left_finger_link", bodyname2="right_finger_link")
         return spec.compile()
     except (ValueError, AttributeError) as err:
-        raise SimulationError(f"cannot compile {path} in MuJoCo: {err}") from err
+        raise SimulationError(f"cannot compile {urdf_path} in MuJoCo: {err}") from err
 
 
 def qpos_indices(model: mujoco.MjModel, names: tuple[str, ...] = ARM_JOINTS) -> np.ndarray:
