@@ -164,12 +164,26 @@ class _Layout:
     start_ns: int = 0
     end_ns: int = 0
 
+    def define(self, record: Schema | Channel) -> None:
+        """Register a schema or channel definition."""
+        if isinstance(record, Schema):
+            self.schemas[record.id] = record
+        else:
+            self.channels[record.id] = record
+
 
 def _parse(offset: int, what: str, fn: Callable[[], Any]) -> Any:
     try:
         return fn()
     except (EndOfFile, struct.error, UnicodeDecodeError, ValueError, KeyError, OverflowError) as err:
         raise _Damage(offset, f"malformed {what} ({type(err).__name__})") from None
+
+
+def _read_definition(opcode: int, body: bytes, offset: int) -> Schema | Channel:
+    """A Schema or Channel record's body, parsed (damage reported at ``offset``)."""
+    if opcode == Opcode.SCHEMA:
+        return _parse(offset, "schema", lambda: Schema.read(_StrictStream(body)))
+    return _parse(offset, "channel", lambda: Channel.read(_StrictStream(body)))
 
 
 def _decompress(chunk: Chunk, offset: int) -> bytes:
@@ -217,10 +231,8 @@ def _chunk_records(data: bytes, offset: int) -> Iterator[tuple[int, Any]]:
                 raise _Damage(offset, "chunk with a short message record")
             channel_id, sequence, log_time, publish_time = struct.unpack_from("<HIQQ", body, 0)
             yield opcode, (channel_id, log_time, body[22:])
-        elif opcode == Opcode.SCHEMA:
-            yield opcode, _parse(offset, "schema", lambda b=body: Schema.read(_StrictStream(b)))
-        elif opcode == Opcode.CHANNEL:
-            yield opcode, _parse(offset, "channel", lambda b=body: Channel.read(_StrictStream(b)))
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            yield opcode, _read_definition(opcode, body, offset)
 
 
 class EpisodeReader:
@@ -383,12 +395,8 @@ class EpisodeReader:
         metadata_indexes: list[MetadataIndex] = []
         stats: Statistics | None = None
         for opcode, body, offset in self._records(summary, footer.summary_start):
-            if opcode == Opcode.SCHEMA:
-                schema = _parse(offset, "schema", lambda b=body: Schema.read(_StrictStream(b)))
-                layout.schemas[schema.id] = schema
-            elif opcode == Opcode.CHANNEL:
-                channel = _parse(offset, "channel", lambda b=body: Channel.read(_StrictStream(b)))
-                layout.channels[channel.id] = channel
+            if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                layout.define(_read_definition(opcode, body, offset))
             elif opcode == Opcode.CHUNK_INDEX:
                 index = _parse(offset, "chunk index", lambda b=body: ChunkIndex.read(_StrictStream(b)))
                 if index.chunk_start_offset + index.chunk_length > footer.summary_start:
@@ -471,12 +479,8 @@ class EpisodeReader:
                 elif opcode == Opcode.METADATA:
                     meta = _parse(pos, "metadata", lambda b=body: Metadata.read(_StrictStream(b)))
                     layout.metadata[meta.name] = dict(meta.metadata)
-                elif opcode == Opcode.SCHEMA:
-                    schema = _parse(pos, "schema", lambda b=body: Schema.read(_StrictStream(b)))
-                    layout.schemas[schema.id] = schema
-                elif opcode == Opcode.CHANNEL:
-                    channel = _parse(pos, "channel", lambda b=body: Channel.read(_StrictStream(b)))
-                    layout.channels[channel.id] = channel
+                elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                    layout.define(_read_definition(opcode, body, pos))
                 elif opcode == Opcode.DATA_END:
                     stop = f"the data section is whole but the summary after byte {pos} is damaged"
                     break
