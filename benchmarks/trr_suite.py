@@ -1,0 +1,91 @@
+"""Task recognition rate (TRR) of an MRG method on a whole suite, without manipulation.
+
+    python benchmarks/trr_suite.py [--suite episodes/suites/paper.yaml] [--method arnet]
+                                   [--variant att+ct] [--checkpoint FILE] [--only NAME,...]
+
+Each scene runs the stages an episode runs up to task recognition (scene → settle → capture →
+MRG → recognition, DESIGN §3.1–3.4), with the same code as ``mrg-run``, and nothing is recorded.
+Recognition is what TRR counts, so this gives ``mrg-run``'s TRR on the suite in a few seconds
+per scene instead of a minute. Prints one line per scene (recognised or not, the matched
+edge's score, the number of MRG edges above the threshold) and TRR per split and relation
+with 95 % Wilson intervals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--suite", default=str(ROOT / "episodes" / "suites" / "paper.yaml"))
+    ap.add_argument("--method", default="arnet")
+    ap.add_argument("--variant", default=None)
+    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--only", default="", help="comma-separated scene names (default: all)")
+    args = ap.parse_args(argv)
+
+    import numpy as np
+
+    from mrg_pipeline.methods import make_method
+    from mrg_pipeline.scene.instantiate import instantiate
+    from mrg_pipeline.scene.suite import load_suite
+    from mrg_pipeline.scoring.rates import wilson_interval
+    from mrg_pipeline.sim import layout
+    from mrg_pipeline.sim.world import World
+    from mrg_pipeline.stages.capture import capture
+    from mrg_pipeline.stages.recognition import recognise
+    from mrg_pipeline.types import TaskRequest
+
+    specs = list(load_suite(args.suite).scenes)
+    if args.only:
+        keep = set(args.only.split(","))
+        specs = [s for s in specs if s.name in keep]
+    hits: dict[tuple[str, str], list[bool]] = defaultdict(list)
+    t0 = time.perf_counter()
+    method_label = args.method
+    for k, spec in enumerate(specs, 1):
+        scene = instantiate(spec)
+        world = World(scene, layout.camera_pose())
+        world.settle()
+        cap, gt = capture(world, np.random.default_rng(spec.seed))
+        method = make_method(args.method, gt, args.variant, args.checkpoint)
+        method_label = f"{args.method} {getattr(method, 'variant', '')} {getattr(method, 'checkpoint', '')[:19]}".strip()
+        graph = method.build_mrg(cap)
+        task = scene.task
+        rec = recognise(graph, TaskRequest(task, gt.boxes[task.subject], gt.boxes[task.object]))
+        n_edges = sum(1 for e in graph.edges if e.score >= graph.threshold)
+        hits[(spec.split, task.relation.label)].append(rec.recognised)
+        score = f"{rec.score:.3f}" if rec.recognised else "  -  "
+        print(f"[{k:2d}/{len(specs)}] {'ok  ' if rec.recognised else 'miss'} {spec.name:<18} {task.relation.label:<8} "
+              f"score {score}  edges {n_edges:2d}  {'' if rec.recognised else rec.message}", flush=True)
+
+    def cell(rows: list[bool]) -> str:
+        if not rows:
+            return "-"
+        lo, hi = wilson_interval(sum(rows), len(rows)) or (0.0, 0.0)
+        return f"{100 * sum(rows) / len(rows):.1f}% ({sum(rows)}/{len(rows)}) [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+    rels = sorted({r for _, r in hits})
+    splits = [s for s in ("seen", "intra", "inter") if any(k[0] == s for k in hits)]
+    print(f"\nTRR per split and relation ({method_label}; 95 % Wilson intervals)")
+    print(f"{'split':<7}" + "".join(f"{r:>24}" for r in rels) + f"{'all':>26}")
+    for s in splits:
+        row = [hits.get((s, r), []) for r in rels]
+        print(f"{s:<7}" + "".join(f"{cell(x):>24}" for x in row) + f"{cell(sum(row, [])):>26}")
+    every = [v for rows in hits.values() for v in rows]
+    print(f"{'all':<7}" + "".join(f"{cell(sum((hits.get((s, r), []) for s in splits), [])):>24}" for r in rels)
+          + f"{cell(every):>26}")
+    print(f"total {time.perf_counter() - t0:.0f} s for {len(specs)} scenes")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
