@@ -6,7 +6,8 @@ camera's ``Segmentation`` picture (uint32 H×W×4: channel 0 the render shape's
 maps those ids to (part name, affordance). Collisions are the model's convex compound on a
 ``PhysxRigidDynamicComponent``. PhysX computes the centre of mass and inertia from the shapes'
 densities; mass and inertia are then scaled by m / m_physx so the body's mass is exactly
-``model.physical.mass`` (inertia scales linearly with mass at fixed geometry).
+``model.physical.mass`` (inertia scales linearly with mass at fixed geometry). Blade and
+food shapes get collision groups that never pair (:mod:`mrg_pipeline.sim.cutting`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import sapien
 
 from mrg_pipeline.scene.library import mesh as meshlib
 from mrg_pipeline.scene.library.model import Collision, ObjectModel
+from mrg_pipeline.sim.cutting import configure_collision_groups
 from mrg_pipeline.types import AFFORDANCES, Pose
 
 
@@ -95,8 +97,10 @@ def build_object(scene: sapien.Scene, model: ObjectModel, pose: Pose, name: str,
     phys = model.physical
     pmat = sapien.physx.PhysxMaterial(phys.static_friction, phys.dynamic_friction, phys.restitution)
     body = sapien.physx.PhysxRigidDynamicComponent()
-    for c in model.collisions:
-        body.attach(_collision_shape(c, pmat))
+    cshapes = [_collision_shape(c, pmat) for c in model.collisions]
+    configure_collision_groups(model, cshapes)  # blades pass into foods (sim.cutting)
+    for shape in cshapes:
+        body.attach(shape)
     body.set_solver_position_iterations(solver_position_iterations)
     body.set_solver_velocity_iterations(solver_velocity_iterations)
     entity.add_component(body)

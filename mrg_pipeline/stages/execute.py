@@ -2,7 +2,8 @@
 
 At every physics step (1/500 s) the arm's joint PD drives get the trajectory's position and
 velocity at that time (linear interpolation of the 100 Hz samples, with velocity feed-forward)
-and the fingers get the trajectory's opening target (the planner ramps closing over 0.5 s);
+and the fingers get the trajectory's opening target (the planner ramps closing over 0.5 s); a
+blade in a food meets the food's cut resistance (:mod:`mrg_pipeline.sim.cutting`);
 the fingers' drive has a 20 N force limit, so a grasp holds by friction alone — nothing is
 welded, attached or teleported. After the trajectory the targets are held for
 :data:`SETTLE_AFTER_S` so that the contents come to rest before the outcome is measured.
@@ -23,6 +24,7 @@ import numpy as np
 
 from mrg_pipeline.motion.trajectory import JointTrajectory
 from mrg_pipeline.outcome.predicates import StateSample, Trace
+from mrg_pipeline.sim.cutting import CuttingModel
 from mrg_pipeline.sim.robot import GRIPPER_MAX_OPENING
 from mrg_pipeline.sim.world import World
 
@@ -84,6 +86,7 @@ def execute(
     ref: np.ndarray | None = None
     drift = 0.0
     failure, message = "", ""
+    cutter = CuttingModel.for_objects(world.objects)  # blades cut foods (sim.cutting)
     for k in range(1, n_steps + 1):
         t = min((k - 1) * dt, traj.duration_s)
         q = np.array([np.interp(t, traj.times_s, traj.positions[:, j]) for j in range(traj.positions.shape[1])])
@@ -92,6 +95,8 @@ def execute(
             qd[:] = 0.0
         robot.set_arm_target(q, qd)
         robot.set_gripper_target(float(np.interp(t, traj.times_s, traj.gripper)), coupled=True)
+        if cutter is not None:
+            cutter.apply()
         world.step()
         if window is not None and window[0] + 0.2 <= t <= window[1]:
             tool = robot.tool_pose().matrix()
@@ -122,5 +127,8 @@ def execute(
             failure, message = "grasp slipped", f"the {held} moved {drift * 1000:.0f} mm in the hand"
         else:
             message = f"grasp drift {drift * 1000:.1f} mm"
+    if cutter is not None and cutter.state.engaged_steps:
+        c = cutter.state
+        message += f"; cut: blade {c.max_depth_m * 1000:.0f} mm into the food, resistance up to {c.max_force_n:.1f} N"
     trace = Trace(tuple(samples), world.bead_owner, world.crumb_owner)
     return ExecutionResult(trace, world.time_s - t0, drift, failure, message)

@@ -30,6 +30,19 @@ _FLESH: dict[str, Material] = {
 }
 _STEM = Material(600, 0.8, 0.0)
 
+#: Cut resistance R of each food (N): the force a blade's edge meets while it advances through
+#: the flesh (the cutting model of :mod:`mrg_pipeline.sim.cutting`; PhysX cannot fracture a
+#: body). Estimates, not measurements: a steady push-cut needs F ≈ G·w, the work of fracture
+#: G of the flesh (of order 10² J/m² for fruit and vegetable tissue) times the engaged edge
+#: length w (the food's 3–7 cm width), plus about 1 N to burst the skin under a sharp edge
+#: (≈ 1 MPa bursting stress of apple skin on a 10 µm wide edge 10 cm long) — a few newtons, what
+#: a person feels pressing a sharp kitchen knife through it, ordered by firmness.
+CUT_RESISTANCE_N: dict[str, float] = {
+    "carrot": 5.0, "apple": 4.0, "lemon": 3.0, "cucumber": 3.0, "tomato": 2.0, "banana": 2.0, "bread": 1.5,
+}
+#: Cut resistance of a food category missing from :data:`CUT_RESISTANCE_N` (N).
+DEFAULT_CUT_RESISTANCE_N = 4.0
+
 
 def _round_fruit(category: str, p: Mapping[str, Any], split: str, dimple: float, top: str) -> ObjectModel:
     """A fruit of revolution: r = R sin t, z = (H/2)(1 − cos t), t ∈ [0, π], with the base

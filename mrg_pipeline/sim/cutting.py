@@ -1,0 +1,258 @@
+"""Cutting model: a blade passes into a food against a resisting force (DESIGN §7, *cut*).
+
+Rigid-body PhysX cannot fracture a body, so a knife pressed on an apple would stop on its top.
+Cutting is therefore modelled explicitly, in two parts:
+
+1. **Collision filtering** (:func:`configure_collision_groups`, applied when a body is built in
+   :mod:`mrg_pipeline.sim.objects`): the collision shapes of a blade (the shapes of an object
+   lying inside the box of its ``cut`` part) and of a food (``model.kind == "food"``) get
+   PhysX collision groups that never pair with each other. SAPIEN pairs shapes A and B iff
+   ``(A.g0 & B.g1) or (B.g0 & A.g1)`` (and their ignore groups g2/g3 do not match). Every
+   other shape keeps SAPIEN's default ``g0 = g1 = 1``. A food gets ``g0 = FOOD_BIT`` and
+   ``g1 = all bits but BLADE_BIT``, a blade ``g0 = BLADE_BIT`` and ``g1 = all bits but
+   FOOD_BIT``: blade × food is the only pair that does not collide; the handle, the fingers,
+   the arm, the table, other foods and other blades all still collide with both.
+
+2. **Resistance** (:class:`CuttingModel`, called by :func:`mrg_pipeline.stages.execute.execute`
+   before every physics step): the blade is sampled as points ``b_i`` (its mesh vertices and
+   points every :data:`SAMPLE_SPACING_M` along its mesh edges, in the tool's object frame).
+   With ``T_k``, ``T_f`` the knife's and the food's poses, a point is *in the food* when
+   ``T_f⁻¹ T_k b_i`` satisfies every half-space ``n_j · x + d_j ≤ 0`` of the food's convex
+   collision hull. Let ``I`` be the points in the food, ``p`` their centroid (world), ``ê`` the
+   blade's edge direction in the world (``R_k`` times :data:`EDGE_LOCAL`: the library draws
+   blades edge toward −y of the object frame, see ``tools._blade_tool``), and
+   ``v = (v_k + ω_k × (p − c_k)) − (v_f + ω_f × (p − c_f))`` the blade's velocity relative to
+   the food at ``p`` (``c`` the centres of mass). The edge moves into the food at
+   ``v_e = v · ê``. When ``I`` is not empty and ``v_e > 0`` the force
+
+       ``F = −R · min(1, v_e / V_REF) · ê``
+
+   acts on the knife at ``p`` and ``−F`` on the food at ``p`` (Newton's third law, so the food
+   is pushed — down into the table, or sideways when the blade is off its middle — and the
+   grasp must hold the reaction). ``R`` is the food's cut resistance
+   (:data:`CUT_RESISTANCE_N`, a property of its category), ``V_REF`` regularises the
+   force's onset at zero speed (an explicit force proportional to a velocity is stable while
+   ``R / V_REF · dt / m ≪ 1`` for the lighter body, m ≈ 0.1 kg, dt = 2 ms). Outside the food,
+   or when the edge stands still or moves out of the food, the force is zero. Not modelled:
+   sideways drag on the blade's faces and slicing (a lengthwise draw) — the press is straight
+   along the edge direction.
+
+The forces are applied with ``add_force_at_point`` (PhysX clears them after each step);
+nothing is welded, teleported or made kinematic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import sapien
+from scipy.spatial import ConvexHull
+
+from mrg_pipeline.scene.library.foods import CUT_RESISTANCE_N, DEFAULT_CUT_RESISTANCE_N
+from mrg_pipeline.scene.library.model import Collision, ObjectModel
+
+#: Affordance of a blade part (scene library), and the object kind of foods.
+BLADE_AFFORDANCE = "cut"
+FOOD_KIND = "food"
+#: Contact-type bits of blades and foods (SAPIEN's default type bit is 1 << 0).
+BLADE_BIT = 1 << 1
+FOOD_BIT = 1 << 2
+_ALL = 0xFFFFFFFF
+#: The blade's edge direction in its object frame (the library's convention).
+EDGE_LOCAL = np.array([0.0, -1.0, 0.0])
+#: Spacing of the blade's sample points along its mesh edges (m).
+SAMPLE_SPACING_M = 0.003
+#: Edge speed into the food at which the resistance reaches its full value (m/s).
+V_REF = 0.02
+#: A collision shape belongs to the blade when all its points lie within the blade part's
+#: box grown by this (m).
+_BOX_TOL = 1e-4
+
+
+def is_food(model: ObjectModel) -> bool:
+    return model.kind == FOOD_KIND
+
+
+def blade_vertices(model: ObjectModel) -> np.ndarray:
+    """Vertices (object frame) of the model's ``cut`` parts; (0, 3) when it has none."""
+    v = [np.asarray(p.vertices, float) for p in model.parts if p.affordance == BLADE_AFFORDANCE]
+    return np.concatenate(v) if v else np.zeros((0, 3))
+
+
+def _collision_points(c: Collision) -> np.ndarray:
+    return np.asarray(c.world_points(), float)
+
+
+def blade_collisions(model: ObjectModel) -> list[bool]:
+    """Per collision shape of ``model``: whether it is (part of) the blade, i.e. lies inside
+    the box of the model's ``cut`` part."""
+    v = blade_vertices(model)
+    if len(v) == 0:
+        return [False] * len(model.collisions)
+    lo, hi = v.min(axis=0) - _BOX_TOL, v.max(axis=0) + _BOX_TOL
+    out = []
+    for c in model.collisions:
+        pts = _collision_points(c)
+        out.append(bool(len(pts)) and bool(np.all((pts >= lo) & (pts <= hi))))
+    return out
+
+
+def collision_groups(model: ObjectModel, index: int, groups: Sequence[int]) -> list[int]:
+    """The collision groups of ``model``'s collision shape ``index`` given its current
+    ``groups`` (g2, g3 are kept): food and blade shapes never pair (module docstring)."""
+    g = [int(x) for x in groups]
+    if is_food(model):
+        return [FOOD_BIT, _ALL & ~BLADE_BIT, g[2], g[3]]
+    if blade_collisions(model)[index]:
+        return [BLADE_BIT, _ALL & ~FOOD_BIT, g[2], g[3]]
+    return g
+
+
+def configure_collision_groups(model: ObjectModel, shapes: Sequence[sapien.physx.PhysxCollisionShape]) -> None:
+    """Set the groups of ``shapes`` (built from ``model.collisions``, in order)."""
+    if not is_food(model) and not any(blade_collisions(model)):
+        return
+    for k, shape in enumerate(shapes):
+        shape.set_collision_groups(collision_groups(model, k, shape.get_collision_groups()))
+
+
+def cut_resistance(model: ObjectModel) -> float:
+    """The food's cut resistance R (N), by category."""
+    return float(CUT_RESISTANCE_N.get(model.category, DEFAULT_CUT_RESISTANCE_N))
+
+
+def blade_samples(model: ObjectModel, spacing: float = SAMPLE_SPACING_M) -> np.ndarray:
+    """Sample points of the blade (object frame): its vertices and points at most ``spacing``
+    apart along every edge of its triangle mesh."""
+    pts = [blade_vertices(model)]
+    for p in model.parts:
+        if p.affordance != BLADE_AFFORDANCE:
+            continue
+        v = np.asarray(p.vertices, float)
+        t = np.asarray(p.triangles, int)
+        edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
+        for a, b in edges:
+            n = int(np.ceil(np.linalg.norm(v[b] - v[a]) / spacing))
+            if n > 1:
+                s = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
+                pts.append(v[a] + s * (v[b] - v[a]))
+    return np.unique(np.round(np.concatenate(pts), 6), axis=0)
+
+
+def hull_halfspaces(model: ObjectModel) -> list[np.ndarray]:
+    """Per convex collision shape of ``model``: its hull's half-spaces (K, 4), ``[n | d]``
+    with ``n · x + d ≤ 0`` inside (object frame)."""
+    out = []
+    for c in model.collisions:
+        pts = _collision_points(c)
+        if len(pts) >= 4:
+            out.append(np.asarray(ConvexHull(pts).equations, float))
+    return out
+
+
+def inside(halfspaces: Sequence[np.ndarray], local: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """Which points (food frame) lie inside any of the hulls (shrunk by ``margin``)."""
+    mask = np.zeros(len(local), dtype=bool)
+    for h in halfspaces:
+        mask |= np.all(local @ h[:, :3].T + h[:, 3] <= -margin, axis=1)
+    return mask
+
+
+@dataclass
+class CutPair:
+    """A blade tool and a food it may cut, with the model's precomputed geometry."""
+
+    blade_body: sapien.physx.PhysxRigidDynamicComponent
+    food_body: sapien.physx.PhysxRigidDynamicComponent
+    samples: np.ndarray  # (N, 3) blade points, blade object frame
+    halfspaces: list[np.ndarray]
+    box: tuple[np.ndarray, np.ndarray]  # the food hull's box (food frame), a cheap first test
+    resistance_n: float
+    name: str
+
+
+@dataclass
+class CutState:
+    """What the model did: the largest force applied (N), the number of steps with the blade
+    in a food, and the largest depth of the blade's lowest point below the food's top (m)."""
+
+    max_force_n: float = 0.0
+    engaged_steps: int = 0
+    max_depth_m: float = 0.0
+    last_force_n: dict[str, float] = field(default_factory=dict)
+
+
+def _pose_matrix(pose: sapien.Pose) -> np.ndarray:
+    return np.asarray(pose.to_transformation_matrix(), float)
+
+
+def _point_velocity(body: sapien.physx.PhysxRigidDynamicComponent, point: np.ndarray) -> np.ndarray:
+    com = _pose_matrix(body.entity.pose * body.cmass_local_pose)[:3, 3]
+    return np.asarray(body.linear_velocity, float) + np.cross(np.asarray(body.angular_velocity, float), point - com)
+
+
+class CuttingModel:
+    """Applies the resistance of every food to every blade (module docstring)."""
+
+    def __init__(self, pairs: Sequence[CutPair]):
+        self.pairs = list(pairs)
+        self.state = CutState()
+
+    @classmethod
+    def for_objects(cls, objects: Sequence) -> "CuttingModel | None":
+        """The model for a world's :class:`~mrg_pipeline.sim.objects.BuiltObject` list, or
+        ``None`` when it holds no blade or no food."""
+        blades = [o for o in objects if len(blade_vertices(o.model))]
+        foods = [o for o in objects if is_food(o.model)]
+        if not blades or not foods:
+            return None
+        pairs = []
+        for b in blades:
+            samples = blade_samples(b.model)
+            for f in foods:
+                hs = hull_halfspaces(f.model)
+                pts = np.concatenate([_collision_points(c) for c in f.model.collisions])
+                pairs.append(CutPair(b.body, f.body, samples, hs, (pts.min(axis=0), pts.max(axis=0)),
+                                     cut_resistance(f.model), f"{b.name}->{f.name}"))
+        return cls(pairs)
+
+    def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
+        """(force on the blade, point) in the world for ``pair`` now, or ``None`` (zero)."""
+        tb = _pose_matrix(pair.blade_body.entity.pose)
+        tf = _pose_matrix(pair.food_body.entity.pose)
+        world = pair.samples @ tb[:3, :3].T + tb[:3, 3]
+        inv = np.linalg.inv(tf)
+        local = world @ inv[:3, :3].T + inv[:3, 3]
+        lo, hi = pair.box
+        near = np.all((local >= lo) & (local <= hi), axis=1)
+        if not near.any():
+            return None
+        idx = np.flatnonzero(near)
+        ins = idx[inside(pair.halfspaces, local[idx])]
+        if len(ins) == 0:
+            return None
+        self.state.engaged_steps += 1
+        self.state.max_depth_m = max(self.state.max_depth_m, float(hi[2] - local[ins, 2].min()))
+        p = world[ins].mean(axis=0)
+        e = tb[:3, :3] @ EDGE_LOCAL
+        v = _point_velocity(pair.blade_body, p) - _point_velocity(pair.food_body, p)
+        ve = float(v @ e)
+        if ve <= 0.0:
+            return None
+        f = -pair.resistance_n * min(1.0, ve / V_REF) * e
+        return f, p
+
+    def apply(self) -> None:
+        """Add this step's forces to the bodies (call before every physics step)."""
+        for pair in self.pairs:
+            out = self.force(pair)
+            mag = 0.0
+            if out is not None:
+                f, p = out
+                pair.blade_body.add_force_at_point(f.astype(np.float32), p.astype(np.float32))
+                pair.food_body.add_force_at_point((-f).astype(np.float32), p.astype(np.float32))
+                mag = float(np.linalg.norm(f))
+            self.state.last_force_n[pair.name] = mag
+            self.state.max_force_n = max(self.state.max_force_n, mag)
