@@ -31,7 +31,7 @@ PRODUCED_TOPICS = {
 def two_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("episodes")
     spec = load_scene("kitchen-demo")
-    return [run_episode(spec, "arnet", out / f"run{k}.mcap") for k in range(2)]
+    return [run_episode(spec, "dkg", out / f"run{k}.mcap") for k in range(2)]
 
 
 def _messages(path: Path, topic: str):

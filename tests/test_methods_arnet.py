@@ -1,0 +1,48 @@
+"""The shipped AR-Net checkpoint as the MRG method: it loads without pickle, its sidecar describes
+it, and on a real SAPIEN capture of each relation's test scene it builds an MRG that recognises
+the task from the RGB image alone."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrg_pipeline.methods import make_method
+from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint
+from mrg_pipeline.models.checkpoint import file_hash, load_checkpoint
+from mrg_pipeline.scene.instantiate import instantiate
+from mrg_pipeline.scene.spec import load_scene
+from mrg_pipeline.sim import layout
+from mrg_pipeline.sim.world import World
+from mrg_pipeline.stages.capture import capture
+from mrg_pipeline.stages.recognition import recognise
+from mrg_pipeline.types import TaskRequest
+
+
+def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
+    path = default_checkpoint(DEFAULT_VARIANT)
+    assert path.is_file() and path.stat().st_size < 8 * 1024 * 1024
+    _, meta = load_checkpoint(path)
+    assert meta["sha256"] == file_hash(path)
+    assert meta["config"]["variant"] == "att+ct" and 0.0 < meta["threshold"] < 1.0
+    assert len(meta["data_hash"]) == 64 and meta["images"] >= 988
+    for split in ("seen_test", "intra", "inter"):
+        assert set(meta["evaluation"][split]) >= {"PR@1", "PR@5", "RR@1", "RR@5"}
+
+
+@pytest.mark.parametrize("scene_name", ["kitchen-demo", "relation-pour", "relation-cut"])
+def test_arnet_recognises_the_task_of_a_rendered_scene(scene_name):
+    spec = load_scene(scene_name)
+    scene = instantiate(spec)
+    world = World(scene, layout.camera_pose())
+    world.settle()
+    cap, gt = capture(world, np.random.default_rng(spec.seed))
+    method = make_method("arnet", gt)
+    graph = method.build_mrg(cap)
+    assert graph.method == "arnet" and graph.checkpoint == method.checkpoint == file_hash(default_checkpoint())
+    assert graph.threshold == pytest.approx(method.threshold)
+    t = scene.task
+    rec = recognise(graph, TaskRequest(t, gt.boxes[t.subject], gt.boxes[t.object]))
+    assert rec.recognised, rec.message
+    edge = graph.edges[rec.matched_edge]
+    assert edge.relation is t.relation and edge.score >= graph.threshold
