@@ -1,4 +1,6 @@
-"""``mrg-eval-visual``: the paper's Table II (PR@1, PR@5, RR@1, RR@5) for AR-Net checkpoints on a dataset."""
+"""``mrg-eval-visual``: the paper's Table II (PR@1, PR@5, RR@1, RR@5) for AR-Net checkpoints on a dataset;
+with ``--affordance``, the AffNet segmenter's per-class IoU, weighted F-measure and grasp/effect
+point errors (:mod:`mrg_pipeline.models.affnet_eval`)."""
 
 from __future__ import annotations
 
@@ -25,8 +27,13 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
         description="Evaluate AR-Net checkpoints on a dataset rendered by mrg-dataset: phrase and relationship "
-        "detection recall at 1 and 5 (Lu et al. 2016 protocol, IoU >= 0.5 with the +1 convention), one row per checkpoint.",
+        "detection recall at 1 and 5 (Lu et al. 2016 protocol, IoU >= 0.5 with the +1 convention), one row per checkpoint. "
+        "With --affordance: the affordance segmenter on the GT boxes (per-class IoU, weighted F-measure F^w_1 of "
+        "Margolin et al. 2014, grasp and effect point errors in mm against the GT parts for each point choice).",
     )
+    p.add_argument("--affordance", action="store_true",
+                   help="evaluate the affordance segmenter (default checkpoint: the shipped affnet.safetensors)")
+    p.add_argument("--no-points", action="store_true", help="with --affordance: segmentation metrics only")
     p.add_argument("--data", type=Path, action="append", required=True,
                    help="dataset folder (repeat for several: e.g. test, intra, inter)")
     p.add_argument("--checkpoint", type=Path, action="append",
@@ -48,6 +55,8 @@ def _body(argv: Sequence[str] | None) -> int:
 
     if args.threads:
         torch.set_num_threads(args.threads)
+    if args.affordance:
+        return _affordance(args)
     checkpoints = args.checkpoint or default_checkpoints()
     if not checkpoints:
         raise MrgError("no checkpoint given and none shipped in mrg_pipeline/models/checkpoints (train one with mrg-train arnet)")
@@ -68,6 +77,34 @@ def _body(argv: Sequence[str] | None) -> int:
             print()
     if args.format == "json":
         print(json.dumps(result, indent=1))
+    return 0
+
+
+def _affordance(args: argparse.Namespace) -> int:
+    from mrg_pipeline.models.affnet import default_checkpoint, load_affnet
+    from mrg_pipeline.models.affnet_eval import evaluate_checkpoint_on, format_points, format_segmentation
+    from mrg_pipeline.models.data import load_dataset
+
+    if args.checkpoint and len(args.checkpoint) > 1:
+        raise MrgError("--affordance evaluates one segmenter checkpoint at a time")
+    path = args.checkpoint[0] if args.checkpoint else default_checkpoint()
+    net, meta = load_affnet(path)
+    datasets = [load_dataset(d, limit=args.max_images or None) for d in args.data]
+    rows, result = [], []
+    for ds in datasets:
+        split = str(ds.index.get("split"))
+        m = evaluate_checkpoint_on(net, ds.records, progress=not args.quiet, desc=f"affnet {split}",
+                                   points=not args.no_points)
+        rows.append((split, m))
+        result.append({"data": str(ds.root), "split": split, "checkpoint": str(path), "hash": meta["hash"], **m})
+    if args.format == "json":
+        print(json.dumps(result, indent=1))
+    else:
+        print(f"affordance segmenter {path} ({meta['hash']})")
+        print(format_segmentation(rows))
+        if not args.no_points:
+            print()
+            print(format_points(rows))
     return 0
 
 

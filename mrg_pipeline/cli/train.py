@@ -1,4 +1,5 @@
-"""``mrg-train arnet``: train AR-Net on a ``mrg-dataset`` folder (see :mod:`mrg_pipeline.models.train`)."""
+"""``mrg-train arnet|affnet``: train AR-Net (:mod:`mrg_pipeline.models.train`) or the affordance
+segmenter AffNet (:mod:`mrg_pipeline.models.affnet_train`) on a ``mrg-dataset`` folder."""
 
 from __future__ import annotations
 
@@ -18,22 +19,28 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
         description="Train a perception model on a dataset rendered by mrg-dataset and write a safetensors checkpoint "
-        "with its JSON config, data hash, MRG threshold and metrics. Uses CUDA when present. Re-running the same "
-        "command resumes from the last saved state.",
+        "with its JSON config, data hash, metrics (and, for arnet, the MRG threshold). arnet uses CUDA when present; "
+        "affnet trains on the CPU unless --device says otherwise. Re-running the same command resumes from the last "
+        "saved state.",
     )
-    p.add_argument("model", help="arnet (affnet and detector: other issues)")
+    p.add_argument("model", help="arnet (AR-Net) or affnet (the affordance segmenter); detector: another issue")
     p.add_argument("--variant", default="att+ct", choices=("base", "att", "ct", "att+ct"),
                    help="AR-Net ablation (default att+ct, the paper's AR-Net)")
     p.add_argument("--data", type=Path, required=True, help="training dataset folder (mrg-dataset --split train)")
-    p.add_argument("--epochs", type=int, default=15, help="epochs (paper: 15; lr x0.1 every ceil(epochs/3))")
-    p.add_argument("--out", type=Path, help="checkpoint path (default: arnet-VARIANT.safetensors in the current folder)")
+    p.add_argument("--epochs", type=int, default=None,
+                   help="epochs (arnet: default 15 as the paper, lr x0.1 every ceil(epochs/3); affnet: default 20, cosine lr)")
+    p.add_argument("--out", type=Path, help="checkpoint path (default: arnet-VARIANT.safetensors or affnet.safetensors "
+                   "in the current folder)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--lr", type=float, default=None, help="learning rate (arnet default 1e-3, affnet 2e-3)")
+    p.add_argument("--batch-size", type=int, default=32, help="affnet: object crops per step (default 32)")
+    p.add_argument("--size", type=int, default=64, help="affnet: crop side in pixels (default 64)")
+    p.add_argument("--no-depth", action="store_true", help="affnet: RGB only (default: RGB + depth channels)")
     p.add_argument("--rpn-only-epochs", type=int, default=0,
                    help="train the RPN alone for the first N epochs, as the paper does (default 0: jointly from the start)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
-    p.add_argument("--save-every", type=int, default=200, help="steps between resume states")
+    p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
     p.add_argument("--restart", action="store_true", help="ignore a saved resume state and start over")
     p.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda")
     p.add_argument("--threads", type=int, default=1,
@@ -47,9 +54,9 @@ def _body(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.model not in MODELS:
         raise UnknownNameError(f"unknown model {args.model!r} (known: {', '.join(MODELS)})")
-    if args.model != "arnet":
-        raise MrgError(f"training {args.model!r} is not implemented in this version yet (try: mrg-train arnet)")
-    if args.epochs < 1:
+    if args.model not in ("arnet", "affnet"):
+        raise MrgError(f"training {args.model!r} is not implemented in this version yet (try: mrg-train arnet or affnet)")
+    if args.epochs is not None and args.epochs < 1:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
     import torch
 
@@ -57,17 +64,43 @@ def _body(argv: Sequence[str] | None) -> int:
 
     if args.threads:
         torch.set_num_threads(args.threads)
+    if args.model == "affnet":
+        return _affnet(args)
     device = default_device() if args.device == "auto" else torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise MrgError("--device cuda asked but no CUDA device is available")
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
-    cfg = TrainConfig(epochs=args.epochs, lr=args.lr, seed=args.seed, max_steps=args.max_steps,
+    cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs,
-                      max_images=args.max_images, save_every=args.save_every)
+                      max_images=args.max_images, save_every=args.save_every or 200)
     meta = train(args.data, out, args.variant, cfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),
                       "steps": m["steps"], "train_subset": m["train_subset"], "log": str(log_path(out))}))
+    return 0
+
+
+def _affnet(args: argparse.Namespace) -> int:
+    import torch
+
+    from mrg_pipeline.models.affnet import AffNetConfig
+    from mrg_pipeline.models.affnet_train import AffTrainConfig, train_affnet
+    from mrg_pipeline.models.train import log_path
+
+    device = torch.device("cpu") if args.device == "auto" else torch.device(args.device)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise MrgError("--device cuda asked but no CUDA device is available")
+    if args.batch_size < 1 or args.size < 16:
+        raise MrgError(f"--batch-size must be at least 1 and --size at least 16, got {args.batch_size} and {args.size}")
+    out = args.out or Path("affnet.safetensors")
+    cfg = AffTrainConfig(epochs=args.epochs or 20, lr=args.lr or 2e-3, batch_size=args.batch_size, seed=args.seed,
+                         max_steps=args.max_steps, max_images=args.max_images, save_every=args.save_every or 100)
+    meta = train_affnet(args.data, out, cfg, AffNetConfig(size=args.size, use_depth=not args.no_depth),
+                        restart=args.restart, progress=not args.quiet, device=device)
+    m = meta["metrics"]
+    print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "steps": m["steps"], "samples": m["samples"],
+                      "final_loss": m["final_loss"], "train_subset_mIoU": m["train_subset"]["iou"]["mIoU"],
+                      "train_subset_Fw": m["train_subset"]["fw"]["mean"], "log": str(log_path(out))}))
     return 0
 
 

@@ -2,9 +2,12 @@
 
 The MRG's edges are the triplets left after triplet NMS; the score threshold that turns them
 into the MRG used for task recognition is the one stored with the checkpoint (chosen on
-training images by ``mrg-train``). Until the learned affordance segmenter exists (issue 5),
-the affordance stage of this method uses the ground-truth part masks, and the recorded
-``/affordance/result`` says so (method ``gt-parts``).
+training images by ``mrg-train``). The affordance stage's part masks come from the learned
+segmenter AffNet (:mod:`mrg_pipeline.models.affnet`, shipped as
+``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes;
+``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
+``affordance_checkpoint``). No ground truth is used: a missing segmenter checkpoint makes the
+method unavailable with a one-line error.
 """
 
 from __future__ import annotations
@@ -13,7 +16,6 @@ from pathlib import Path
 
 import torch
 
-from mrg_pipeline.methods.oracle import OracleMethod
 from mrg_pipeline.models.checkpoint import load_arnet
 from mrg_pipeline.stages.affordance import PartMask
 from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
@@ -26,26 +28,37 @@ def default_checkpoint(variant: str = DEFAULT_VARIANT) -> Path:
     return CHECKPOINT_DIR / f"arnet-{variant}.safetensors"
 
 
+def load_segmenter(path: str | Path | None = None):
+    """The AffNet segmenter of ``path`` (default: the shipped one); :class:`MethodUnavailable`
+    in one line when the checkpoint is missing."""
+    from mrg_pipeline.methods.base import MethodUnavailable
+    from mrg_pipeline.models.affnet import AffordanceSegmenter, default_checkpoint as affnet_default
+
+    path = Path(path) if path is not None else affnet_default()
+    if not path.is_file():
+        raise MethodUnavailable(f"no affordance segmenter checkpoint {path} (train one with "
+                                f"mrg-train affnet --data DIR --out {path})")
+    return AffordanceSegmenter.load(path)
+
+
 class ARNetMethod:
     name = "arnet"
-    affordance_method = "gt-parts"
 
     def __init__(self, variant: str = DEFAULT_VARIANT, checkpoint: str | Path | None = None,
-                 ground_truth: GroundTruth | None = None) -> None:
+                 ground_truth: GroundTruth | None = None, affordance_checkpoint: str | Path | None = None) -> None:
+        """``ground_truth`` is accepted for the common factory signature and not used."""
         torch.set_num_threads(1)  # 20 ms a frame; two threads were 5–50× slower on a busy 2-core machine
+        self.segmenter = load_segmenter(affordance_checkpoint)
         self.net, self.meta = load_arnet(checkpoint or default_checkpoint(variant))
         self.variant = str(self.meta.get("config", {}).get("variant", variant))
         self.checkpoint = str(self.meta["hash"])
         self.threshold = float(self.meta.get("threshold", 0.5))
-        self._parts = OracleMethod(ground_truth) if ground_truth is not None else None
+        self.affordance_checkpoint = self.segmenter.checkpoint
+        self.affordance_method = f"affnet@{self.affordance_checkpoint}"
 
     def build_mrg(self, capture: Capture) -> Graph:
         with torch.no_grad():
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
     def segment(self, capture: Capture, box: Box) -> PartMask:
-        if self._parts is None:
-            from mrg_pipeline.methods.base import MethodUnavailable
-
-            raise MethodUnavailable("arnet has no learned affordance segmenter yet (issue 5)")
-        return self._parts.segment(capture, box)
+        return self.segmenter.segment(capture, box)

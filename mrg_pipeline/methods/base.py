@@ -26,7 +26,7 @@ class Method(Protocol):
     name: str
     checkpoint: str
     variant: str
-    affordance_method: str  # what produced the part masks ("gt-parts" for the oracle's)
+    affordance_method: str  # what produced the part masks: "gt-parts" (the oracle's) or "affnet@<checkpoint hash>"
 
     def build_mrg(self, capture: Capture) -> Graph:
         """The MRG of the capture: nodes (boxes, scores) and every edge after triplet NMS."""
@@ -37,8 +37,8 @@ class Method(Protocol):
 
 def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str | None = None,
                 checkpoint: str | None = None) -> Method:
-    """The method called ``name``. The oracle needs the capture's ground truth; AR-Net uses it
-    only for the affordance parts, until the learned segmenter exists (issue 5)."""
+    """The method called ``name``. The oracle needs the capture's ground truth; AR-Net ignores it
+    (its MRG comes from its checkpoint, its part masks from the AffNet segmenter's)."""
     if name == "arnet":
         from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, ARNetMethod, default_checkpoint
 

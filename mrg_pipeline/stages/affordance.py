@@ -15,7 +15,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   :data:`POINT_CHOICES`: ``centroid`` (the paper's midpoint: the region pixel nearest the
   region's mean pixel), ``medoid`` (the region pixel minimising the summed distance to all
   others) or ``peak`` (the maximum of the region's distance transform: the point deepest
-  inside it). A food (no grasp part) is grasped at the middle of its ridge instead
+  inside it; of a ridge of equal maxima, the one nearest the region's mean pixel). A food
+  (no grasp part) is grasped at the middle of its ridge instead
   (:func:`_ridge_point`): the middle of its visible surface lies on the camera's side.
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value), signed to point from the
@@ -73,6 +74,26 @@ EFFECT_PART = {
     Relation.WIPE: ("contain", "support"),
     Relation.DUMP: ("contain", "pour", "support"),
 }
+
+
+#: The parts whose presence on a subject's mask says it affords a relation (the seam of the
+#: ``as`` baseline, affordance segmentation only): :func:`subject_affords`.
+SUBJECT_PARTS = {
+    Relation.SCOOP: ("scoop",),
+    Relation.POUR: ("pour",),
+    Relation.CUT: ("cut",),
+    Relation.CONTAIN: ("contain",),
+    Relation.WIPE: ("wipe",),
+    Relation.DUMP: ("contain",),
+}
+
+
+def subject_affords(mask: "PartMask", min_pixels: int = 20) -> frozenset[Relation]:
+    """The relations a subject affords by its (predicted) part mask: those whose
+    :data:`SUBJECT_PARTS` cover at least ``min_pixels`` pixels of the mask."""
+    counts = np.bincount(np.asarray(mask.labels, np.int64).ravel(), minlength=len(AFFORDANCES))
+    return frozenset(r for r, names in SUBJECT_PARTS.items()
+                     if sum(int(counts[AFFORDANCES.index(n)]) for n in names) >= min_pixels)
 
 
 class AffordanceError(MrgError):
@@ -149,8 +170,10 @@ def region_point(region: np.ndarray, choice: str) -> tuple[int, int]:
         k = int(idx[int(np.argmin(cost))])
     elif choice == "peak":
         dist = cv2.distanceTransform(np.pad(region, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
-        r, c = np.unravel_index(int(np.argmax(dist)), dist.shape)
-        return int(r), int(c)
+        # a ridge of equal maxima (a bar's midline): the one nearest the region's mean pixel
+        pr, pc = np.nonzero(dist >= dist.max() - 1e-6)
+        k = int(np.argmin((pr - rows.mean()) ** 2 + (pc - cols.mean()) ** 2))
+        return int(pr[k]), int(pc[k])
     else:
         raise AffordanceError(f"unknown point choice {choice!r} (known: {', '.join(POINT_CHOICES)})")
     return int(rows[k]), int(cols[k])
