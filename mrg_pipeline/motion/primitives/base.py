@@ -237,12 +237,67 @@ def body_grasp(inputs: PrimitiveInputs) -> bool:
             and 0.0 < inputs.held_body_radius <= BODY_GRASP_MAX_RADIUS)
 
 
+#: Half a vessel wall (m): a rim pinch centres its pads this far inside the observed rim radius.
+RIM_HALF_WALL = 0.002
+#: Tool frame below the rim for a rim pinch of a poured container (m): the pads (35 mm along
+#: the approach) then cover the top 35 mm of the wall, the lever over which their pressure
+#: resists the body's weight turning it about a horizontal axis across the pads.
+RIM_PINCH_DEPTH = 0.025
+
+
+def rim_pinch(inputs: PrimitiveInputs) -> bool:
+    """Whether a held container is poured from a top-down pinch of its wall at the rim: one too
+    wide to close the hand across whose grasp region is its wall (a bowl) or a short side loop
+    handle seen with a horizontal axis (a pot's: a pinch of the loop pivots the pot about the
+    closing axis, where only the pads' torsional friction resists)."""
+    if inputs.relation is not Relation.POUR or inputs.held_center is None or inputs.held_opening_radius <= 0:
+        return False
+    if body_grasp(inputs):
+        return False
+    a = unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
+    return inputs.grasp_part == "wrap-grasp" or (inputs.grasp_part == "grasp" and abs(a[2]) < math.cos(math.radians(45.0)))
+
+
+def rim_pinch_direction(inputs: PrimitiveInputs) -> np.ndarray:
+    """Horizontal unit direction from the held container's centre to the rim point pinched: the
+    side toward the arm's base (the hand stays near it), turned a quarter away from a handle
+    (the grasp region's side, and the opposite one where a pot's second handle is)."""
+    c = np.asarray(inputs.held_center, float)
+    toward_base = unit(-horizontal(c), np.array([-1.0, 0.0, 0.0]))
+    if inputs.grasp_part != "grasp":
+        return toward_base
+    hd = horizontal(np.asarray(inputs.grasp_point, float) - c)
+    if np.linalg.norm(hd) < 0.01:
+        return toward_base
+    d = unit(np.cross(UP, unit(hd)))
+    return d if d @ toward_base >= 0 else -d
+
+
+def rim_opening_center(inputs: PrimitiveInputs) -> np.ndarray:
+    """Centre of the held container's opening at its rim (rest, world)."""
+    c = np.asarray(inputs.held_center, float)
+    return np.array([c[0], c[1], inputs.held_height])
+
+
 def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> Grasp:
     """The tool frame that grasps the held body (module docstring: top-down or rim grasp)."""
     g = np.asarray(inputs.grasp_point, float)
     a = unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
     psi = math.atan2(g[1], g[0])
     natural = np.array([math.sin(psi), -math.cos(psi), 0.0])
+    if rim_pinch(inputs):
+        # a person's pinch of a bowl's or pot's wall: fingers vertical across the wall at the
+        # rim, closing radially, so the body's weight, whose lever is the radius, turns it about
+        # a horizontal axis across the pads (resisted by the pads' pressure over their length)
+        # and not about the closing axis
+        d = rim_pinch_direction(inputs)
+        c = np.asarray(inputs.held_center, float)
+        p = np.array([c[0], c[1], 0.0]) + (inputs.held_opening_radius - RIM_HALF_WALL) * d
+        p[2] = max(inputs.held_height - min(RIM_PINCH_DEPTH, 0.5 * inputs.held_height), MIN_GRASP_Z)
+        x = d if d @ natural >= 0 else -d
+        z = -UP
+        r = np.column_stack([x, np.cross(z, x), z])
+        return _vary(r, p, variant)
     if body_grasp(inputs):
         # a small container, held as a person holds a cup: a horizontal approach toward its
         # axis, the fingers closing across its body at half its height (the hand clear of

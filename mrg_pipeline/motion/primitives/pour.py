@@ -15,33 +15,54 @@ from mrg_pipeline.motion.primitives.base import (
     grasp_frame,
     grasp_phase,
     lift_height,
+    rim_opening_center,
+    rim_pinch,
+    rim_pinch_direction,
     target_directions,
+    yaw_to,
 )
 from mrg_pipeline.motion.primitives.tilt import held_hull, tilt_sequence, untilt
 
-POUR_ANGLE = math.radians(125.0)
+POUR_ANGLE = math.radians(140.0)
 #: Height of the pouring lip over the target rim (m).
 POUR_LIP_HEIGHT = 0.05
+#: Order of :func:`target_directions` tried for a rim-pinched container: away from the base
+#: first (the container then stays between the hand and the target, no turn of the wrist),
+#: then tangential, then toward the base.
+RIM_PINCH_ACTIONS = (3, 0, 1, 2)
 
 
 def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the container, carry its opening over the target, tilt it 110° so that its lip
-    (the rim point that goes lowest) stays 3 cm above the target's rim over the effect point;
-    hold 2 s; turn upright. ``variant.action`` picks the tilt direction (:func:`target_directions`)."""
+    """Grasp the container, carry its opening over the target, tilt it 125° so that its lip
+    (the rim point that goes lowest) stays 5 cm above the target's rim over the effect point;
+    hold 2 s; turn upright. ``variant.action`` picks the tilt direction (:func:`target_directions`).
+
+    A rim-pinched container (:func:`base.rim_pinch`) pours over the lip opposite the pinch,
+    turned about world z on the way (``yaw``) so that this lip faces the chosen direction: the
+    tilt then turns it about a horizontal axis across the pads, never about the closing axis."""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
-    f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
-    w = target_directions(e)[variant.action % 4]
-    r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
-    lip0 = f0 + r_lip * w
+    dirs = target_directions(e)
+    yaw = np.eye(3)
+    if rim_pinch(inputs):
+        w = dirs[RIM_PINCH_ACTIONS[variant.action % 4]]
+        f0 = rim_opening_center(inputs)
+        w0 = -rim_pinch_direction(inputs)
+        yaw = yaw_to(w0, w)
+        lip0 = f0 + inputs.held_opening_radius * w0
+    else:
+        w = dirs[variant.action % 4]
+        f0 = functional_point(inputs)
+        r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
+        lip0 = f0 + r_lip * w
     lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT])
-    over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
+    over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
-                          held_hull(inputs), inputs.rim_height + 0.01)
+                          held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw)
     return grasp_phase(inputs, g, lift) + [
         Waypoint("transport", over),
         *tilt,
         *untilt(tilt),
-        Waypoint("upright", over, linear=True),
+        Waypoint("upright", over),
     ]
