@@ -18,7 +18,7 @@ Cutting is therefore modelled explicitly, in two parts:
    points every :data:`SAMPLE_SPACING_M` along its mesh edges, in the tool's object frame).
    With ``T_k``, ``T_f`` the knife's and the food's poses, a point is *in the food* when
    ``T_f⁻¹ T_k b_i`` satisfies every half-space ``n_j · x + d_j ≤ 0`` of the food's convex
-   collision hull. Let ``I`` be the points in the food, ``p`` their centroid (world), ``ê`` the
+   collision hull (the hull PhysX cooked and simulates). Let ``I`` be the points in the food, ``p`` their centroid (world), ``ê`` the
    blade's edge direction in the world (``R_k`` times :data:`EDGE_LOCAL`: the library draws
    blades edge toward −y of the object frame, see ``tools._blade_tool``), and
    ``v = (v_k + ω_k × (p − c_k)) − (v_f + ω_f × (p − c_f))`` the blade's velocity relative to
@@ -141,15 +141,22 @@ def blade_samples(model: ObjectModel, spacing: float = SAMPLE_SPACING_M) -> np.n
     return np.unique(np.round(np.concatenate(pts), 6), axis=0)
 
 
-def hull_halfspaces(model: ObjectModel) -> list[np.ndarray]:
-    """Per convex collision shape of ``model``: its hull's half-spaces (K, 4), ``[n | d]``
-    with ``n · x + d ≤ 0`` inside (object frame)."""
+def hull_points(body: sapien.physx.PhysxRigidDynamicComponent) -> list[np.ndarray]:
+    """Per convex-mesh collision shape of ``body``, its vertices as PhysX cooked them (at most
+    255), in the body's frame."""
     out = []
-    for c in model.collisions:
-        pts = _collision_points(c)
-        if len(pts) >= 4:
-            out.append(np.asarray(ConvexHull(pts).equations, float))
-    return out
+    for shape in body.collision_shapes:
+        if isinstance(shape, sapien.physx.PhysxCollisionShapeConvexMesh):
+            local = np.asarray(shape.local_pose.to_transformation_matrix(), float)
+            pts = np.asarray(shape.vertices, float) * np.asarray(shape.scale, float)
+            out.append(pts @ local[:3, :3].T + local[:3, 3])
+    return [p for p in out if len(p) >= 4]
+
+
+def hull_halfspaces(points: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Per point set: its convex hull's half-spaces (K, 4), ``[n | d]`` with ``n · x + d ≤ 0``
+    inside."""
+    return [np.asarray(ConvexHull(p).equations, float) for p in points]
 
 
 def inside(halfspaces: Sequence[np.ndarray], local: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -189,8 +196,12 @@ def _pose_matrix(pose: sapien.Pose) -> np.ndarray:
 
 
 def _point_velocity(body: sapien.physx.PhysxRigidDynamicComponent, point: np.ndarray) -> np.ndarray:
-    com = _pose_matrix(body.entity.pose * body.cmass_local_pose)[:3, 3]
-    return np.asarray(body.linear_velocity, float) + np.cross(np.asarray(body.angular_velocity, float), point - com)
+    """Velocity of the body's material point at world ``point``: v + ω × (point − com)."""
+    com = np.asarray((body.entity.pose * body.cmass_local_pose).p, float)
+    w = np.asarray(body.angular_velocity, float)
+    r = point - com
+    return np.asarray(body.linear_velocity, float) + np.array(
+        [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
 
 
 class CuttingModel:
@@ -212,8 +223,11 @@ class CuttingModel:
         for b in blades:
             samples = blade_samples(b.model)
             for f in foods:
-                hs = hull_halfspaces(f.model)
-                pts = np.concatenate([_collision_points(c) for c in f.model.collisions])
+                hulls = hull_points(f.body)
+                if not hulls:
+                    continue
+                hs = hull_halfspaces(hulls)
+                pts = np.concatenate(hulls)
                 pairs.append(CutPair(b.body, f.body, samples, hs, (pts.min(axis=0), pts.max(axis=0)),
                                      cut_resistance(f.model), f"{b.name}->{f.name}"))
         return cls(pairs)
@@ -251,8 +265,9 @@ class CuttingModel:
             mag = 0.0
             if out is not None:
                 f, p = out
-                pair.blade_body.add_force_at_point(f.astype(np.float32), p.astype(np.float32))
-                pair.food_body.add_force_at_point((-f).astype(np.float32), p.astype(np.float32))
+                for body, g in ((pair.blade_body, f), (pair.food_body, -f)):
+                    if not body.kinematic:  # a kinematic body (a test's driven knife) takes none
+                        body.add_force_at_point(g.astype(np.float32), p.astype(np.float32))
                 mag = float(np.linalg.norm(f))
             self.state.last_force_n[pair.name] = mag
             self.state.max_force_n = max(self.state.max_force_n, mag)

@@ -1,0 +1,157 @@
+"""Real SAPIEN: the cutting model (mrg_pipeline.sim.cutting). A kinematic knife driven at a set
+velocity passes its blade into an apple without pushing it,
+while its handle pushes the apple away; the resistance opposes the edge's advance, acts on the
+food with the opposite sign, and is zero outside the food or when the edge moves out of it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+sapien = pytest.importorskip("sapien")
+
+from mrg_pipeline.scene.library.categories import make_instance  # noqa: E402
+from mrg_pipeline.sim import cutting  # noqa: E402
+from mrg_pipeline.sim.objects import build_object  # noqa: E402
+from mrg_pipeline.types import Pose  # noqa: E402
+
+DT = 1 / 500
+#: Knife orientation with its blade vertical, edge down (local y → world z, local z → −y):
+#: a rotation of +90° about x, as a (w, x, y, z) quaternion.
+EDGE_DOWN_Q = (float(np.cos(np.pi / 4)), float(np.sin(np.pi / 4)), 0.0, 0.0)
+
+
+def _models():
+    knife = make_instance("knife", "seen", np.random.default_rng(3))
+    apple = make_instance("apple", "seen", np.random.default_rng(3))
+    return knife, apple
+
+
+def _world(knife_pose: Pose, apple_gravity: bool = True, ground: bool = True):
+    knife_m, apple_m = _models()
+    scene = sapien.Scene()
+    scene.set_timestep(DT)
+    if ground:
+        scene.add_ground(0.0)
+    apple = build_object(scene, apple_m, Pose((0.0, 0.0, 0.0)), "apple")
+    if not apple_gravity:
+        apple.body.set_disable_gravity(True)
+    knife = build_object(scene, knife_m, knife_pose, "knife")
+    knife.body.set_kinematic(True)  # driven along a set path, as a stiff arm would
+    knife.body.set_kinematic_target(knife.entity.pose)
+    model = cutting.CuttingModel.for_objects([knife, apple])
+    assert model is not None and len(model.pairs) == 1
+    return scene, knife, apple, model
+
+
+def _local_box(obj, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    v = np.concatenate([p.vertices for p in obj.model.parts if p.name in names])
+    return v.min(axis=0), v.max(axis=0)
+
+
+def _drive(scene, knife, model, velocity, steps: int, forces: list | None = None) -> None:
+    """Move the (kinematic) knife at ``velocity`` (m/s) for ``steps`` steps, cutting model on."""
+    for _ in range(steps):
+        out = model.force(model.pairs[0])
+        if forces is not None:
+            forces.append(out)
+        model.apply()
+        pose = knife.entity.pose
+        knife.body.set_kinematic_target(sapien.Pose(pose.p + np.asarray(velocity, dtype=np.float32) * DT, pose.q))
+        scene.step()
+
+
+def test_only_blade_and_food_shapes_never_pair() -> None:
+    knife, apple = _models()
+    assert cutting.blade_collisions(knife) == [True, False]  # blade, handle
+    default = [1, 1, 0, 0]
+    blade = cutting.collision_groups(knife, 0, default)
+    handle = cutting.collision_groups(knife, 1, default)
+    food = cutting.collision_groups(apple, 0, default)
+
+    def pair(a, b) -> bool:  # SAPIEN's rule, g2/g3 being zero here
+        return bool((a[0] & b[1]) or (b[0] & a[1]))
+
+    assert not pair(blade, food)
+    assert pair(handle, food) and pair(blade, default) and pair(food, default) and pair(food, food)
+    assert pair(blade, blade) and handle == default
+
+
+def test_blade_passes_into_the_apple_without_pushing_it() -> None:
+    knife_m, apple_m = _models()
+    # blade vertical, edge down, at the apple's mid height, its tip 3 cm short of the apple
+    probe = sapien.Pose(q=np.asarray(EDGE_DOWN_Q, dtype=np.float32))
+    v = knife_m.parts[0].vertices @ probe.to_transformation_matrix()[:3, :3].T
+    r = apple_m.footprint_radius
+    x0 = -float(v[:, 0].max()) - r - 0.03
+    z0 = 0.5 * apple_m.height - float(v[:, 2].mean())
+    scene, knife, apple, model = _world(Pose((x0, 0.0, z0), EDGE_DOWN_Q))
+    for _ in range(300):  # let the apple settle
+        scene.step()
+    start = np.array(apple.entity.pose.p)
+    # drive until the blade's middle is over the apple's centre (the handle stays outside)
+    dist = -x0 - float(v[:, 0].mean())
+    speed = 0.1
+    _drive(scene, knife, model, (speed, 0.0, 0.0), int(dist / speed / DT))
+    assert model.state.engaged_steps > 50  # the blade really was inside the apple
+    assert model.state.max_force_n < 0.01  # moving lengthwise, not edge-first: none (bar jitter)
+    assert np.linalg.norm(np.array(apple.entity.pose.p) - start) < 0.002
+
+
+def test_handle_pushes_the_apple() -> None:
+    knife_m, apple_m = _models()
+    probe = sapien.Pose(q=np.asarray(EDGE_DOWN_Q, dtype=np.float32))
+    rot = probe.to_transformation_matrix()[:3, :3]
+    h = knife_m.parts[1].vertices @ rot.T  # the handle, at the knife's −x end
+    # the handle's far end 3 cm to the right of the apple, at mid height
+    x0 = apple_m.footprint_radius + 0.03 - float(h[:, 0].min())
+    z0 = 0.5 * apple_m.height - float(h[:, 2].mean())
+    scene, knife, apple, model = _world(Pose((x0, 0.0, z0), EDGE_DOWN_Q))
+    for _ in range(300):
+        scene.step()
+    start = np.array(apple.entity.pose.p)
+    _drive(scene, knife, model, (-0.1, 0.0, 0.0), 500)  # 5 cm, handle first
+    assert np.linalg.norm(np.array(apple.entity.pose.p)[:2] - start[:2]) > 0.01
+
+
+def _edge_over_apple(knife_m, apple_m, gap: float) -> Pose:
+    """Knife pose: blade vertical, edge down, centred over the apple, edge ``gap`` above its top."""
+    probe = sapien.Pose(q=np.asarray(EDGE_DOWN_Q, dtype=np.float32))
+    v = knife_m.parts[0].vertices @ probe.to_transformation_matrix()[:3, :3].T
+    return Pose((-float(v[:, 0].mean()), 0.0, apple_m.height + gap - float(v[:, 2].min())), EDGE_DOWN_Q)
+
+
+def test_resistance_opposes_the_edge_and_is_zero_outside() -> None:
+    knife_m, apple_m = _models()
+    scene, knife, apple, model = _world(_edge_over_apple(knife_m, apple_m, 0.02))
+    for _ in range(300):
+        scene.step()
+    speed = 0.05
+    forces: list = []
+    _drive(scene, knife, model, (0.0, 0.0, -speed), int(0.05 / speed / DT), forces)  # 5 cm down
+    assert all(f is None for f in forces[: int(0.015 / speed / DT)])  # edge above the apple: zero
+    inside = [f for f in forces if f is not None]
+    assert len(inside) > 100
+    r = cutting.cut_resistance(apple.model)
+    for f, _ in inside:
+        assert f[0] == pytest.approx(0.0, abs=1e-6) and f[1] == pytest.approx(0.0, abs=1e-6)
+        assert 0.0 < f[2] <= r * (1 + 1e-6)  # up, against the edge moving down
+    assert inside[-1][0][2] == pytest.approx(r, rel=1e-5)  # 5 cm/s ≥ V_REF: the full resistance
+    # the edge moving back up, out of the cut, meets none (from the step after it turned: a
+    # kinematic body's velocity is its last step's)
+    back: list = []
+    _drive(scene, knife, model, (0.0, 0.0, speed), 100, back)
+    assert all(f is None for f in back[1:])
+
+
+def test_the_food_gets_the_opposite_force() -> None:
+    knife_m, apple_m = _models()
+    # the apple floats (no ground, no gravity): the blade can only move it through the
+    # resistance, so the apple's momentum is the impulse of −F
+    scene, knife, apple, model = _world(_edge_over_apple(knife_m, apple_m, 0.01), apple_gravity=False, ground=False)
+    forces: list = []
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 400, forces)
+    impulse = sum(f[2] for f, _ in (x for x in forces if x is not None)) * DT
+    assert impulse > 0.002
+    momentum = apple.body.mass * float(apple.body.linear_velocity[2])
+    assert momentum == pytest.approx(-impulse, rel=0.05)
