@@ -61,7 +61,9 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
                           held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw)
     return grasp_phase(inputs, g, lift) + [
-        Waypoint("transport", over),
+        # a turned body is carried along a straight path (a joint move swung a pot 50° off
+        # upright and into the target on the way)
+        Waypoint("transport", over, linear=bool(rim_pinch(inputs))),
         *tilt,
         *untilt(tilt),
         Waypoint("upright", over),

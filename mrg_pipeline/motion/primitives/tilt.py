@@ -21,7 +21,7 @@ from mrg_pipeline.motion.primitives.base import (
 WRIST_REACH = 0.19
 #: Height the wrist's centre keeps above the table while a held body is tilted (m): the wrist
 #: links' radius (~4.5 cm) and a margin.
-WRIST_CLEARANCE = 0.07
+WRIST_CLEARANCE = 0.10
 
 
 def held_hull(inputs: PrimitiveInputs) -> np.ndarray | None:
