@@ -133,17 +133,25 @@ class _Episode:
     """One run: the state the stages hand on, and one method per stage."""
 
     def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder,
-                 variant: str | None = None, checkpoint: str | None = None):
+                 variant: str | None = None, checkpoint: str | None = None, reuse=None):
         self.spec, self.method_name, self.physics, self.criteria, self.rec = spec, method, physics, criteria, rec
         self.variant, self.checkpoint = variant, checkpoint
+        #: A re-run from a recorded episode (mrg_pipeline.bench.restage.Reuse): it records the
+        #: parent's stages before the chosen one and hands on their outputs; None for a fresh run.
+        self.reuse = reuse
         self.settle: SettleReport | None = None
         self.outcome: Outcome | None = None
 
     def run(self, scene: Scene, scene_wall: float) -> None:
-        rec = self.rec
-        rec.writer.write_robot_description(build_urdf(), 0)
-        rec.event("scene", "ok", 0, 0, scene_wall, f"{len(scene.objects)} objects, {len(scene.triplets)} GT triplets, task {scene.task}")
-        cap, gt, world = self._capture(scene)
+        rec, reuse = self.rec, self.reuse
+        if reuse is None:
+            rec.writer.write_robot_description(build_urdf(), 0)
+            rec.event("scene", "ok", 0, 0, scene_wall, f"{len(scene.objects)} objects, {len(scene.triplets)} GT triplets, task {scene.task}")
+            cap, gt, world = self._capture(scene)
+        else:  # the parent's scene and capture (and later stages up to the chosen one), copied
+            cap, gt, world = reuse.restore(self, scene)
+            self.world = world
+        reused = reuse.stages if reuse is not None else ()
         ts = cap.stamp_ns
         request = TaskRequest(scene.task, gt.boxes.get(scene.task.subject, Box(0, 0, -1, -1)), gt.boxes.get(scene.task.object, Box(0, 0, -1, -1)))
         remaining = list(STAGES[2:])
@@ -164,20 +172,25 @@ class _Episode:
         try:
             method = make_method(self.method_name, ground_truth=gt, variant=self.variant, checkpoint=self.checkpoint)
         except MethodUnavailable as err:
-            rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
+            if "mrg" not in reused:  # a re-run from a later stage copied the parent's /task
+                rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
             finish("not available", f"{err}; nothing was run or faked")
             return
         rec.writer.write_metadata("method", {"name": method.name, "variant": method.variant, "checkpoint": method.checkpoint,
                                              "affordance": method.affordance_method})
-        graph = method.build_mrg(cap)
-        rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph, variant=method.variant), ts)
-        rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0, f"{len(graph.nodes)} nodes, {len(graph.edges)} edges")
+        if "mrg" in reused:  # recorded by reuse.restore, with recognition
+            graph, recog = reuse.graph, reuse.recognition
+            del remaining[:2]
+        else:
+            graph = method.build_mrg(cap)
+            rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph, variant=method.variant), ts)
+            rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0, f"{len(graph.nodes)} nodes, {len(graph.edges)} edges")
 
-        # ---- recognition
-        t0 = time.perf_counter()
-        recog = recognise(graph, request)
-        rec(topics.TASK, lambda: encode.recognised_task_msg(request, recog), ts)
-        rec.event(remaining.pop(0), "ok" if recog.recognised else "failed", ts, ts, time.perf_counter() - t0, recog.message)
+            # ---- recognition
+            t0 = time.perf_counter()
+            recog = recognise(graph, request)
+            rec(topics.TASK, lambda: encode.recognised_task_msg(request, recog), ts)
+            rec.event(remaining.pop(0), "ok" if recog.recognised else "failed", ts, ts, time.perf_counter() - t0, recog.message)
         if not recog.recognised:
             end_early(Outcome(scene.task.relation, False, False, failure_reason="not recognised", message=recog.message),
                       "the task was not recognised")
@@ -185,16 +198,20 @@ class _Episode:
 
         # ---- affordance
         t0 = time.perf_counter()
-        try:
-            points = affordance_points(scene.task.relation, method.segment(cap, recog.subject_box), method.segment(cap, recog.object_box), cap)
-        except AffordanceError as err:
-            rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
-            end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),
-                      "no affordance points")
-            return
-        rec(topics.AFFORDANCE, lambda: encode.affordance_msg(points, scene.task, method.affordance_method, method.checkpoint), ts)
-        rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0,
-                  f"grasp {points.grasped} at {np.round(points.grasp_point, 3).tolist()}, effect on {points.effect_part}")
+        if "affordance" in reused:  # recorded by reuse.restore; the points from its recorded masks
+            points = reuse.affordance_points(cap)
+            remaining.pop(0)
+        else:
+            try:
+                points = affordance_points(scene.task.relation, method.segment(cap, recog.subject_box), method.segment(cap, recog.object_box), cap)
+            except AffordanceError as err:
+                rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
+                end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),
+                          "no affordance points")
+                return
+            rec(topics.AFFORDANCE, lambda: encode.affordance_msg(points, scene.task, method.affordance_method, method.checkpoint), ts)
+            rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0,
+                      f"grasp {points.grasped} at {np.round(points.grasp_point, 3).tolist()}, effect on {points.effect_part}")
 
         # ---- motion
         t0 = time.perf_counter()
@@ -282,8 +299,12 @@ def run_episode(
     criteria: Criteria | None = None,
     variant: str | None = None,
     checkpoint: str | None = None,
+    reuse=None,
 ) -> EpisodeResult:
-    """Run one episode of ``spec`` with ``method`` and write it to ``out`` (``.mcap``)."""
+    """Run one episode of ``spec`` with ``method`` and write it to ``out`` (``.mcap``).
+
+    ``reuse`` (:class:`mrg_pipeline.bench.restage.Reuse`): re-run from a stage of a recorded
+    episode, its earlier stages copied and its parent named in the ``episode`` record."""
     if method not in METHODS:
         from mrg_pipeline.errors import UnknownNameError
 
@@ -292,7 +313,8 @@ def run_episode(
     criteria = criteria or load_criteria()
     scene = instantiate(spec)  # validation errors surface here, before any file exists
     scene_wall = time.perf_counter() - t_start
-    info = EpisodeInfo(episode_id=out.stem, scene=spec.name, split=spec.split, method=method, seed=spec.seed)
+    info = EpisodeInfo(episode_id=out.stem, scene=spec.name, split=spec.split, method=method, seed=spec.seed,
+                       parent_id=reuse.parent_id if reuse is not None else "")
     meta = {
         "episode_id": info.episode_id,
         "parent_id": info.parent_id,
@@ -308,10 +330,12 @@ def run_episode(
         "schema_version": topics.SCHEMA_VERSION,
         "physics": f"dt={physics.timestep:.6g}s pos_iters={physics.position_iterations} vel_iters={physics.velocity_iterations}",
     }
+    if reuse is not None:
+        meta.update(reuse.metadata)
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out, meta)
     rec = _Recorder(writer, progress or (lambda stage, status, wall: None))
-    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint)
+    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint, reuse)
     with writer:
         episode.run(scene, scene_wall)
         o = episode.outcome

@@ -26,8 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
             "'not available'."
         ),
     )
-    p.add_argument("--scene", default=DEFAULT_SCENE, help=f"scene name in episodes/scenes, suite scene name, or a YAML file (default: {DEFAULT_SCENE})")
-    p.add_argument("--method", default="arnet", help=f"MRG method: {', '.join(METHODS)} (default: arnet)")
+    p.add_argument("--scene", default=None, help=f"scene name in episodes/scenes, suite scene name, or a YAML file (default: {DEFAULT_SCENE})")
+    p.add_argument("--method", default=None, help=f"MRG method: {', '.join(METHODS)} (default: arnet; with --from-episode: OLD's)")
     p.add_argument("--variant", choices=("base", "att", "ct", "att+ct"), help="AR-Net variant (default att+ct)")
     p.add_argument("--checkpoint", help="AR-Net checkpoint (.safetensors; default: the shipped one of the variant)")
     p.add_argument("--seed", type=int, help="override the scene's seed (objects, placement, task, camera jitter)")
@@ -35,6 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, help="output .mcap file or directory (default: episodes/runs/<scene>/)")
     p.add_argument("--dry-run", action="store_true", help="print the scene's objects and GT MRG, simulate nothing")
     p.add_argument("--quiet", action="store_true", help="print only the output path")
+    p.add_argument("--from-episode", type=Path, metavar="OLD.mcap",
+                   help="re-run a recorded episode from --from-stage: its capture reused bit for bit, its world "
+                        "rebuilt and checked against the recorded initial state; the new file names OLD as its parent")
+    p.add_argument("--from-stage", metavar="STAGE", help="with --from-episode: mrg, affordance or motion")
     return p
 
 
@@ -69,6 +73,10 @@ def _body(argv: Sequence[str] | None) -> int:
     from mrg_pipeline.scene.instantiate import instantiate
 
     args = build_parser().parse_args(argv)
+    if args.from_episode is not None or args.from_stage is not None:
+        return _from_episode(args)
+    args.scene = args.scene or DEFAULT_SCENE
+    args.method = args.method or "arnet"
     if args.method not in METHODS:
         raise UnknownNameError(f"unknown method {args.method!r} (known: {', '.join(METHODS)})")
     spec = load_scene(args.scene)
@@ -89,6 +97,53 @@ def _body(argv: Sequence[str] | None) -> int:
 
     try:
         result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint)
+    except KeyboardInterrupt:
+        print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
+        return 130
+    print(result.path)
+    return 0
+
+
+def _from_episode(args: argparse.Namespace) -> int:
+    """``--from-episode OLD --from-stage STAGE``: see mrg_pipeline.bench.restage."""
+    from mrg_pipeline.bench.restage import check_stage, rerun_episode
+    from mrg_pipeline.episode import METHODS
+
+    if args.from_episode is None or args.from_stage is None:
+        raise MrgError("--from-episode and --from-stage go together (e.g. --from-episode OLD.mcap --from-stage mrg)")
+    check_stage(args.from_stage)
+    clash = [o for o, v in (("--scene", args.scene), ("--seed", args.seed), ("--task", args.task),
+                            ("--dry-run", args.dry_run or None)) if v is not None]
+    if clash:
+        raise MrgError(f"{clash[0]} does not go with --from-episode (the scene, seed and task are OLD's)")
+    method = args.method
+    if method is not None and method not in METHODS:
+        raise UnknownNameError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    if args.checkpoint is not None and not Path(args.checkpoint).is_file():
+        raise MrgError(f"--checkpoint {args.checkpoint}: no such file")
+    from mrg_pipeline.bench.jobs import restaged_name
+    from mrg_pipeline.record.reader import EpisodeReader
+
+    old = args.from_episode
+    name = restaged_name(old, args.from_stage, method or EpisodeReader(old).episode.get("method", "")) + ".mcap"
+    if args.out is None:
+        out = old.with_name(name)
+    elif args.out.suffix == ".mcap":
+        out = args.out
+    elif args.out.suffix:
+        raise MrgError(f"--out {args.out}: expected a directory or a file ending in .mcap")
+    else:
+        out = args.out / name
+    if out.resolve() == old.resolve():
+        raise MrgError(f"--out {out}: is OLD itself; choose another file")
+
+    def progress(stage: str, status: str, wall: float) -> None:
+        if not args.quiet:
+            print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
+
+    try:
+        result = rerun_episode(old, args.from_stage, out, method=method, variant=args.variant,
+                               checkpoint=args.checkpoint, progress=progress)
     except KeyboardInterrupt:
         print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
         return 130

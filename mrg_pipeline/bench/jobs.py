@@ -1,0 +1,105 @@
+"""The job list of a bench run and the file name of each job's episode.
+
+A job is one episode: a scene of a suite × a method (``DIR/<scene>_<method>.mcap``; with
+``--seed`` the seed is in the name too, ``DIR/<scene>_<method>_s<seed>.mcap``), or, for
+``--from-archive``, an archived episode re-run from a stage × a method
+(``DIR/<parent stem>__from-<stage>_<method>.mcap``). Jobs are independent, small and
+picklable: they travel to spawned processes and to Ray workers as they are.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from mrg_pipeline.errors import MrgError, UnknownNameError
+from mrg_pipeline.methods import METHODS
+from mrg_pipeline.scene.spec import SceneSpec
+
+
+@dataclass(frozen=True)
+class Job:
+    """One episode to run. ``out`` is absolute (Ray workers share the folder, not the cwd)."""
+
+    name: str  # the file stem, unique in the run
+    out: str  # the episode file (.mcap)
+    method: str
+    scene: SceneSpec | None = None  # a suite scene (None for a re-run of an archived episode)
+    parent: str = ""  # the archived episode re-run (``--from-archive``)
+    from_stage: str = ""
+    variant: str | None = None
+    checkpoint: str | None = None
+    fault: str = ""  # the test-only fault hook's value (see worker.FAULT_ENV); "" in production
+
+    @property
+    def scene_name(self) -> str:
+        return self.scene.name if self.scene is not None else ""
+
+
+def parse_methods(text: str) -> tuple[str, ...]:
+    """``arnet,oracle`` → ``("arnet", "oracle")``; every name must be one the runner knows."""
+    names = tuple(dict.fromkeys(m.strip() for m in text.split(",") if m.strip()))
+    if not names:
+        raise MrgError(f"--methods {text!r}: expected a comma-separated list of {', '.join(METHODS)}")
+    bad = [m for m in names if m not in METHODS]
+    if bad:
+        raise UnknownNameError(f"--methods: unknown method {bad[0]!r} (known: {', '.join(METHODS)})")
+    return names
+
+
+def parse_seeds(text: str | None) -> tuple[int, ...]:
+    """``--seed 3`` or ``--seed 3,4,5`` → seeds; ``None`` → () (each scene's own seed)."""
+    if text is None:
+        return ()
+    try:
+        seeds = tuple(dict.fromkeys(int(s) for s in text.split(",") if s.strip()))
+    except ValueError:
+        raise MrgError(f"--seed {text!r}: expected a non-negative integer or a comma-separated list") from None
+    if not seeds or any(s < 0 for s in seeds):
+        raise MrgError(f"--seed {text!r}: expected non-negative integers")
+    return seeds
+
+
+def episode_name(scene: str, method: str, seed: int | None = None) -> str:
+    return f"{scene}_{method}" if seed is None else f"{scene}_{method}_s{seed}"
+
+
+def restaged_name(parent: Path, stage: str, method: str) -> str:
+    return f"{parent.stem}__from-{stage}_{method}"
+
+
+def suite_jobs(scenes: Sequence[SceneSpec], methods: Sequence[str], out_dir: Path, seeds: Sequence[int] = (),
+               variant: str | None = None, checkpoint: str | None = None) -> list[Job]:
+    """Every scene × method (× seed), scene-major, in the suite's order."""
+    out_dir = out_dir.resolve()
+    jobs = []
+    for spec in scenes:
+        for method in methods:
+            for seed in (seeds or (None,)):
+                s = spec if seed is None else spec.with_overrides(seed=seed)
+                name = episode_name(spec.name, method, seed)
+                jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, scene=s, variant=variant, checkpoint=checkpoint))
+    return jobs
+
+
+def archive_jobs(parents: Iterable[tuple[Path, str]], methods: Sequence[str], stage: str, out_dir: Path,
+                 variant: str | None = None, checkpoint: str | None = None) -> list[Job]:
+    """Every archived episode (path, its recorded method) × method; no methods → its own."""
+    out_dir = out_dir.resolve()
+    jobs = []
+    for path, recorded in parents:
+        for method in (methods or (recorded,)):
+            name = restaged_name(path, stage, method)
+            jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, parent=str(path.resolve()), from_stage=stage,
+                            variant=variant, checkpoint=checkpoint))
+    return jobs
+
+
+def with_fault(jobs: Sequence[Job], fault: str) -> list[Job]:
+    """The jobs carrying the test-only fault hook's value (the bench process's environment)."""
+    if not fault:
+        return list(jobs)
+    from dataclasses import replace
+
+    return [replace(j, fault=fault) for j in jobs]
