@@ -306,3 +306,24 @@ def test_training_on_a_dataset_resumes_exactly(tmp_path):
         assert torch.equal(b.state_dict()[k], v), k
     log = [json.loads(line) for line in (part.parent / "affnet.log.jsonl").read_text().splitlines()]
     assert [e["step"] for e in log if "loss" in e] == [1, 2, 3, 4, 5, 6]
+
+
+def test_cli_trains_and_evaluates_the_segmenter(tmp_path, capsys):
+    from mrg_pipeline.cli import eval_visual, train as train_cli
+
+    data = tmp_path / "data"
+    _write_dataset(data, images=2)
+    out = tmp_path / "affnet.safetensors"
+    assert train_cli.main(["affnet", "--data", str(data), "--epochs", "1", "--batch-size", "2", "--size", "32",
+                           "--out", str(out), "--quiet"]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["steps"] == 1 and line["checkpoint"] == str(out) and line["sha256"].startswith("sha256:")
+    assert (tmp_path / "affnet.log.jsonl").exists()
+    assert eval_visual.main(["--affordance", "--checkpoint", str(out), "--data", str(data), "--format", "json",
+                             "--quiet"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res[0]["objects"] == 2 and set(res[0]["iou"]) >= {"grasp", "scoop", "mIoU"} and "points" in res[0]
+    # a missing checkpoint is a one-line error naming the training command
+    assert eval_visual.main(["--affordance", "--checkpoint", str(tmp_path / "no.safetensors"), "--data", str(data)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "mrg-train affnet" in err

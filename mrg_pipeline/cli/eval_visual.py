@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--affordance", action="store_true",
                    help="evaluate the affordance segmenter (default checkpoint: the shipped affnet.safetensors)")
     p.add_argument("--no-points", action="store_true", help="with --affordance: segmentation metrics only")
+    p.add_argument("--no-clean", action="store_true", help="with --affordance: plain argmax labels (no speck removal)")
+    p.add_argument("--no-flip", action="store_true", help="with --affordance: no mirror-averaged logits")
     p.add_argument("--data", type=Path, action="append", required=True,
                    help="dataset folder (repeat for several: e.g. test, intra, inter)")
     p.add_argument("--checkpoint", type=Path, action="append",
@@ -94,13 +96,15 @@ def _affordance(args: argparse.Namespace) -> int:
     for ds in datasets:
         split = str(ds.index.get("split"))
         m = evaluate_checkpoint_on(net, ds.records, progress=not args.quiet, desc=f"affnet {split}",
-                                   points=not args.no_points)
+                                   points=not args.no_points, clean=not args.no_clean, flip=not args.no_flip)
         rows.append((split, m))
-        result.append({"data": str(ds.root), "split": split, "checkpoint": str(path), "hash": meta["hash"], **m})
+        result.append({"data": str(ds.root), "split": split, "checkpoint": str(path), "hash": meta["hash"],
+                       "clean": not args.no_clean, "flip": not args.no_flip, **m})
     if args.format == "json":
         print(json.dumps(result, indent=1))
     else:
-        print(f"affordance segmenter {path} ({meta['hash']})")
+        print(f"affordance segmenter {path} ({meta['hash']}); labels: "
+              f"{'plain argmax' if args.no_clean else 'cleaned'}, {'no flip' if args.no_flip else 'flip-averaged'}")
         print(format_segmentation(rows))
         if not args.no_points:
             print()

@@ -25,9 +25,10 @@ detector (AR-Net's boxes) is given, and AffNet segments one object's crop at a t
 * **Target.** The GT part labels of the object's *own* instance inside the crop (other objects'
   parts are background), exactly what the oracle's ``segment`` returns for a GT box.
 
-At inference (:class:`AffordanceSegmenter`), the logits are resampled (bilinearly) from the
-``size × size`` crop back to the crop window's pixels and the box's pixels take the argmax,
-giving a :class:`~mrg_pipeline.stages.affordance.PartMask` of the box, as the oracle's.
+At inference (:class:`AffordanceSegmenter`), the logits (by default the mean of the crop's and
+its mirror image's) are resampled (bilinearly) from the ``size × size`` crop back to the box's
+pixels, and each pixel takes the argmax, cleaned of specks (:func:`clean_labels`), giving a
+:class:`~mrg_pipeline.stages.affordance.PartMask` of the box, as the oracle's.
 """
 
 from __future__ import annotations
@@ -209,8 +210,10 @@ def capture_tensors(capture: Capture) -> tuple[torch.Tensor, torch.Tensor]:
     return rgb, depth
 
 
-def predict_probabilities(net: AffNet, rgb: torch.Tensor, depth: torch.Tensor, boxes: Sequence[Box]) -> list[np.ndarray]:
-    """Softmax probabilities ``(NUM_CLASSES, h, w)`` over each box's own pixels (full resolution)."""
+def predict_probabilities(net: AffNet, rgb: torch.Tensor, depth: torch.Tensor, boxes: Sequence[Box],
+                          flip: bool = True) -> list[np.ndarray]:
+    """Softmax probabilities ``(NUM_CLASSES, h, w)`` over each box's own pixels (full resolution).
+    With ``flip``, the logits are the mean of the crop's and its mirror image's (mirrored back)."""
     cfg = net.cfg
     if not boxes:
         return []
@@ -219,7 +222,11 @@ def predict_probabilities(net: AffNet, rgb: torch.Tensor, depth: torch.Tensor, b
     n = len(boxes)
     x = make_input(rgb.expand(n, -1, -1, -1), depth.expand(n, -1, -1, -1) if cfg.use_depth else None, wins, bx, cfg)
     with torch.no_grad():
-        logits = net(x)
+        if flip:
+            both = net(torch.cat([x, x.flip(-1)]))
+            logits = 0.5 * (both[:n] + both[n:].flip(-1))
+        else:
+            logits = net(x)
     out = []
     for i, b in enumerate(boxes):
         x0, y0, x1, y1 = wins[i].tolist()
@@ -233,25 +240,66 @@ def predict_probabilities(net: AffNet, rgb: torch.Tensor, depth: torch.Tensor, b
     return out
 
 
-class AffordanceSegmenter:
-    """A loaded AffNet checkpoint: :meth:`segment` gives a box's :class:`PartMask`."""
+#: :func:`clean_labels`: object pieces and part pieces smaller than this fraction of the largest are dropped.
+CLEAN_FRACTION = 0.2
 
-    def __init__(self, net: AffNet, meta: dict[str, Any]):
+
+def clean_labels(probs: np.ndarray, fraction: float = CLEAN_FRACTION) -> np.ndarray:
+    """Labels of a box from its probabilities ``(C, h, w)``: the argmax, then (1) foreground
+    pieces (8-connected) smaller than ``fraction`` × the largest become background (stray
+    blobs of a neighbour), (2) for each affordance class, its pieces smaller than ``fraction`` ×
+    that class's largest piece take the most probable *other* class (a few handle pixels on a
+    head). A region's middle and extent are then not pulled by specks."""
+    import cv2
+
+    lab = probs.argmax(0).astype(np.uint8)
+    n, cc, st, _ = cv2.connectedComponentsWithStats((lab > 0).astype(np.uint8), connectivity=8)
+    if n > 2:
+        areas = st[1:, cv2.CC_STAT_AREA]
+        keep = np.zeros(n, bool)
+        keep[1:] = areas >= fraction * areas.max()
+        lab[~keep[cc]] = 0
+    for c in range(1, probs.shape[0]):
+        n, cc, st, _ = cv2.connectedComponentsWithStats((lab == c).astype(np.uint8), connectivity=8)
+        if n <= 2:
+            continue
+        areas = st[1:, cv2.CC_STAT_AREA]
+        drop = np.zeros(n, bool)
+        drop[1:] = areas < fraction * areas.max()
+        sel = drop[cc]
+        if sel.any():
+            q = probs[:, sel].copy()
+            q[c] = -1.0
+            lab[sel] = q.argmax(0).astype(np.uint8)
+    return lab
+
+
+class AffordanceSegmenter:
+    """A loaded AffNet checkpoint: :meth:`segment` gives a box's :class:`PartMask`, labelled by
+    :func:`clean_labels` (``clean``) or the plain argmax, from flip-averaged logits (``flip``)."""
+
+    def __init__(self, net: AffNet, meta: dict[str, Any], clean: bool = True, flip: bool = True):
         self.net = net.eval()
         self.meta = meta
         self.checkpoint = str(meta.get("hash", ""))
+        self.clean, self.flip = clean, flip
 
     @classmethod
-    def load(cls, path: str | Path) -> "AffordanceSegmenter":
+    def load(cls, path: str | Path, clean: bool = True, flip: bool = True) -> "AffordanceSegmenter":
         net, meta = load_affnet(path)
-        return cls(net, meta)
+        return cls(net, meta, clean, flip)
+
+    def labels(self, probs: np.ndarray) -> np.ndarray:
+        return clean_labels(probs) if self.clean else probs.argmax(0).astype(np.uint8)
+
+    def probabilities(self, capture: Capture, boxes: Sequence[Box]) -> list[np.ndarray]:
+        rgb, depth = capture_tensors(capture)
+        return predict_probabilities(self.net, rgb, depth, boxes, self.flip)
 
     def segment_many(self, capture: Capture, boxes: Sequence[Box]):
         from mrg_pipeline.stages.affordance import PartMask
 
-        rgb, depth = capture_tensors(capture)
-        probs = predict_probabilities(self.net, rgb, depth, boxes)
-        return [PartMask(b, p.argmax(0).astype(np.uint8)) for b, p in zip(boxes, probs)]
+        return [PartMask(b, self.labels(p)) for b, p in zip(boxes, self.probabilities(capture, boxes))]
 
     def segment(self, capture: Capture, box: Box):
         return self.segment_many(capture, [box])[0]

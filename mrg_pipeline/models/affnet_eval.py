@@ -1,8 +1,9 @@
 """Evaluating AffNet on a ``mrg-dataset`` folder: segmentation quality and grasp/effect point errors.
 
 Every visible object is segmented from its **GT box** (so detection errors are left out), at the
-box's full-resolution pixels, and compared with its own GT part labels (other objects' pixels
-are background, as in the oracle's masks).
+box's full-resolution pixels, labelled as the pipeline's segmenter labels them (flip-averaged
+logits, :func:`~mrg_pipeline.models.affnet.clean_labels`; both can be turned off), and compared
+with its own GT part labels (other objects' pixels are background, as in the oracle's masks).
 
 * **Per-class IoU** (:func:`iou_table`): for each affordance class c, the pixels of all boxes of
   the split with prediction (argmax) c and GT c, over those with either: ``IoU_c = Σ|P_c ∩ G_c| /
@@ -34,7 +35,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from mrg_pipeline.models.affnet import NUM_CLASSES, AffNet, capture_tensors, predict_probabilities
+from mrg_pipeline.models.affnet import NUM_CLASSES, AffNet, capture_tensors, clean_labels, predict_probabilities
 from mrg_pipeline.models.data import ImageRecord
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
@@ -137,9 +138,11 @@ def _boxes(r: ImageRecord) -> list[Box]:
 
 
 def evaluate_segmentation(net: AffNet, records: Sequence[ImageRecord], progress: bool = False, desc: str = "affnet",
-                          points: bool = False, choices: Sequence[str] | None = None) -> dict[str, Any]:
+                          points: bool = False, choices: Sequence[str] | None = None, clean: bool = True,
+                          flip: bool = True) -> dict[str, Any]:
     """Segmentation metrics of ``net`` on the GT boxes of ``records`` (module docstring); with
-    ``points``, the point errors too (:func:`point_errors`)."""
+    ``points``, the point errors too. Labels as :class:`AffordanceSegmenter` gives them (``clean``,
+    ``flip``: the pipeline's defaults); F^w from the (flip-averaged) probabilities."""
     from tqdm import tqdm
 
     from mrg_pipeline.models.affnet_train import record_arrays
@@ -158,12 +161,12 @@ def evaluate_segmentation(net: AffNet, records: Sequence[ImageRecord], progress:
             continue
         t0 = time.perf_counter()
         rgb_t, dep_t = capture_tensors(capture_from_record(r, rgb, depth))
-        probs = predict_probabilities(net, rgb_t, dep_t, boxes)
+        probs = predict_probabilities(net, rgb_t, dep_t, boxes, flip)
+        labels = [clean_labels(p) if clean else p.argmax(0).astype(np.uint8) for p in probs]
         times.append((time.perf_counter() - t0) / len(boxes))
         gts, preds = [], []
-        for box, obj, p in zip(boxes, r.object_indices, probs):
+        for box, obj, p, pred in zip(boxes, r.object_indices, probs, labels):
             g = gt_part_mask(inst, parts, obj, box)
-            pred = p.argmax(0).astype(np.uint8)
             confusion_update(conf, pred, g.labels)
             for c in np.unique(g.labels):
                 if c > 0:
@@ -309,6 +312,6 @@ def format_points(rows: Sequence[tuple[str, dict[str, Any]]]) -> str:
 
 
 def evaluate_checkpoint_on(net: AffNet, records: Sequence[ImageRecord], progress: bool, desc: str,
-                           points: bool = True) -> dict[str, Any]:
+                           points: bool = True, clean: bool = True, flip: bool = True) -> dict[str, Any]:
     with torch.no_grad():
-        return evaluate_segmentation(net, records, progress=progress, desc=desc, points=points)
+        return evaluate_segmentation(net, records, progress=progress, desc=desc, points=points, clean=clean, flip=flip)
