@@ -319,10 +319,14 @@ def test_cli_trains_and_evaluates_the_segmenter(tmp_path, capsys):
     line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert line["steps"] == 1 and line["checkpoint"] == str(out) and line["sha256"].startswith("sha256:")
     assert (tmp_path / "affnet.log.jsonl").exists()
+    before = out.read_bytes()
     assert eval_visual.main(["--affordance", "--checkpoint", str(out), "--data", str(data), "--format", "json",
-                             "--quiet"]) == 0
+                             "--quiet", "--record"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res[0]["objects"] == 2 and set(res[0]["iou"]) >= {"grasp", "scoop", "mIoU"} and "points" in res[0]
+    side = json.loads(sidecar(out).read_text())
+    assert side["evaluation"]["train"]["iou"] == res[0]["iou"] and out.read_bytes() == before
+    assert load_affnet(out)[1]["hash"] == line["sha256"]
     # a missing checkpoint is a one-line error naming the training command
     assert eval_visual.main(["--affordance", "--checkpoint", str(tmp_path / "no.safetensors"), "--data", str(data)]) != 0
     err = capsys.readouterr().err.strip()

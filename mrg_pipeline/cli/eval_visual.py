@@ -36,6 +36,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-points", action="store_true", help="with --affordance: segmentation metrics only")
     p.add_argument("--no-clean", action="store_true", help="with --affordance: plain argmax labels (no speck removal)")
     p.add_argument("--no-flip", action="store_true", help="with --affordance: no mirror-averaged logits")
+    p.add_argument("--record", action="store_true",
+                   help="with --affordance: also write the results into the checkpoint's JSON sidecar (key 'evaluation', "
+                   "one entry per split; the weights and their hash are unchanged)")
     p.add_argument("--data", type=Path, action="append", required=True,
                    help="dataset folder (repeat for several: e.g. test, intra, inter)")
     p.add_argument("--checkpoint", type=Path, action="append",
@@ -100,6 +103,12 @@ def _affordance(args: argparse.Namespace) -> int:
         rows.append((split, m))
         result.append({"data": str(ds.root), "split": split, "checkpoint": str(path), "hash": meta["hash"],
                        "clean": not args.no_clean, "flip": not args.no_flip, **m})
+    if args.record:
+        from mrg_pipeline.models.checkpoint import _atomic_json, sidecar
+
+        side = json.loads(sidecar(Path(path)).read_text())
+        side.setdefault("evaluation", {}).update({r["split"]: {k: v for k, v in r.items() if k != "checkpoint"} for r in result})
+        _atomic_json(sidecar(Path(path)), side)
     if args.format == "json":
         print(json.dumps(result, indent=1))
     else:
