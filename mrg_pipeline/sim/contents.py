@@ -8,10 +8,19 @@ A rigid sphere has no rolling resistance in PhysX, so a bead on a curved bowl bo
 for many seconds; angular damping (:attr:`Particle.angular_damping`, 1/s) stands in for the
 rolling friction of real granular material.
 
-Particles are laid on a square grid, layer by layer, inside the container's interior: a
+Beads are laid on a square grid, layer by layer, inside the container's interior: a
 candidate is kept when the particle's centre and its four horizontal extremes (grown by 1 mm)
 are all inside the interior, so none starts inside a wall; they fall the last millimetre when
 the world settles.
+
+Crumbs lie scattered over the surface, as crumbs on a plate do, not heaped in a corner
+(:func:`crumb_layout`): one layer, 0.5 mm over the interior's floor, on a sunflower (Vogel)
+spiral spread evenly over the flat floor less :data:`CRUMB_WALL_MARGIN` from where the wall
+starts to rise (the wall's convex collision pieces fill the curved foot of the wall, so a crumb
+placed there starts inside them and is shot out when the world settles: a grid laid from one
+side did that with 12 of a plate's 20 crumbs). Every corner of a crumb (grown 1 mm sideways) is
+checked to lie inside the interior; when the floor is too small for ``count`` crumbs at least
+one crumb's diagonal apart, they are laid on the beads' grid instead.
 """
 
 from __future__ import annotations
@@ -44,8 +53,47 @@ BEAD = Particle("bead", 0.003, 0.003, 0.00025, 0.8, (0.95, 0.78, 0.20, 1.0), 8.0
 CRUMB = Particle("crumb", 0.002, 0.0015, 0.00005, 0.6, (0.55, 0.35, 0.15, 1.0), 2.0, 0.5)
 
 
+#: Crumbs are spread over the floor this far inside the radius where the wall begins (m).
+CRUMB_WALL_MARGIN = 0.004
+_GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+
+
+def crumb_layout(model, count: int, particle: Particle = CRUMB) -> np.ndarray | None:
+    """``count`` crumb centres spread over ``model.interior``'s floor (module docstring), or
+    ``None`` when they do not fit there."""
+    it = model.interior
+    h, hz = particle.half_size, particle.half_height
+    z = it.z_bottom + hz + 0.0005
+    edge = CRUMB_WALL_MARGIN + math.sqrt(2.0) * h + 0.001
+    if it.kind == "box":
+        ax, ay = it.half_x - edge, it.half_y - edge
+    else:
+        ax, ay = (it.radius[0] * s - edge for s in it.axis_scale)
+    if min(ax, ay) <= 0 or count <= 0:
+        return None
+    k = np.arange(count)
+    rho = np.sqrt((k + 0.5) / count)
+    th = k * _GOLDEN_ANGLE
+    cx, cy = it.center
+    xy = np.column_stack([cx + ax * rho * np.cos(th), cy + ay * rho * np.sin(th)])
+    if count > 1:
+        d = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2) + np.eye(count)
+        if d.min() < 2.0 * math.sqrt(2.0) * h + 0.001:
+            return None
+    g = h + 0.001
+    corners = np.array([[sx * g, sy * g, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    pts = np.column_stack([xy, np.full(count, z)])
+    if not np.all(it.contains((pts[:, None, :] + corners[None, :, :]).reshape(-1, 3))):
+        return None
+    return pts
+
+
 def particle_layout(model, count: int, particle: Particle = BEAD) -> np.ndarray:
     """``count`` particle centres in the object frame, inside ``model.interior``."""
+    if particle.kind == "crumb":
+        spread = crumb_layout(model, count, particle)
+        if spread is not None:
+            return spread
     it = model.interior
     pitch = 2 * particle.half_size + 0.0008
     n = int(math.ceil((it.opening_radius + particle.half_size) / pitch))

@@ -28,8 +28,13 @@ from mrg_pipeline.motion.primitives.base import (
 #: An item whose half length exceeds this fraction of the target's opening radius does not
 #: fit lying down: it is stood upright and lowered in end first (a utensil stands in a cup).
 CONTAIN_LYING_FIT = 0.8
-#: Pitches of an item stood up for a narrow opening, most upright first (rad).
-CONTAIN_PITCHES = (math.radians(90.0), math.radians(60.0))
+#: Pitches of an item stood up for a narrow opening (rad): upright, steep, and leaning (a
+#: utensil a little longer than the opening is wide comes to rest with its lower end on the
+#: floor and its shaft on the rim, its middle inside; stood upright it topples to a steep lean
+#: with its middle above the rim, as a fork in a bowl did).
+CONTAIN_PITCHES = (math.radians(90.0), math.radians(60.0), math.radians(35.0))
+#: Items up to this many opening radii in half length that are held by a handle lean in.
+CONTAIN_LEAN_FIT = 1.3
 
 
 def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -42,9 +47,13 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     the hand pitches 90° about the closing direction (tool x) so that the item's axis is
     vertical, its centre (``grasp_point + functional_offset``) goes over the opening's centre,
     and it is lowered until its lower end is 1 cm above the floor or the fingers, now closing
-    horizontally, are 1.5 cm above the rim; released there, it drops in end first.
-    ``variant.action`` picks the alternative: the preferred way (lying if it fits, else
-    upright), then the others (upright with either end down, lying)."""
+    horizontally, are 1.5 cm above the rim; released there, it drops in end first. Before
+    the carry a long item is turned at the lift, its lower end then as high over the table as
+    it will be over the target (turned in the carry's joint move, its lower end swept through
+    the container and knocked it over). The pitches: upright (90°), steep (60°), leaning (35°).
+    ``variant.action`` picks the alternative: the preferred way first (lying if it fits or,
+    for a food, up to :data:`CONTAIN_LEAN_FIT` opening radii long; leaning for a handle-held
+    utensil up to that long; upright beyond), then the others in turn."""
     g = grasp_frame(inputs, variant)
     rim = inputs.rim_height
     lift = max(MIN_LIFT, rim + CLEARANCE)
@@ -55,7 +64,19 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     r_open = inputs.target_opening_radius
     lying_fits = not (hl > 0 and r_open > 0 and hl > CONTAIN_LYING_FIT * r_open)
     n_modes = 2 * len(CONTAIN_PITCHES) + 1
-    mode = variant.action % n_modes if not lying_fits else (variant.action + n_modes - 1) % n_modes
+    # the preferred way first (measured on paper.yaml): lying if it fits, and a food up to
+    # CONTAIN_LEAN_FIT opening radii long (let go just over the opening it falls in); a utensil
+    # held by its handle up to that long leans in (lying it meets the rim and knocks the
+    # container over, upright it topples outward); anything longer stands upright
+    rho = hl / r_open if hl > 0 and r_open > 0 else 0.0
+    lean = 2 * (len(CONTAIN_PITCHES) - 1)
+    if lying_fits or (rho <= CONTAIN_LEAN_FIT and inputs.grasp_part == "body"):
+        first = n_modes - 1
+    elif rho <= CONTAIN_LEAN_FIT:
+        first = lean
+    else:
+        first = 0
+    mode = (first + variant.action) % n_modes
     if mode < n_modes - 1:  # upright: pitch CONTAIN_PITCHES[mode // 2], either end down
         phi = CONTAIN_PITCHES[mode // 2]
         sign = 1.0 if mode % 2 == 0 else -1.0
@@ -77,7 +98,14 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
         raise_z = 0.03 + max(hl - s_axis, 0.0) * sin_phi
         up = carry(g, q, c, centre + raise_z * UP)
         down = carry(g, q, c, centre)
-        return grasp_phase(inputs, g, max(lift, hl + 0.02)) + [
+        # turn upright above where it was lifted, its lower end as high as over the target, so
+        # the swing of the turn and the carry never bring it down onto the table or the target
+        item_lift = max(lift, hl + 0.02)
+        turn: list[Waypoint] = []
+        if not lying_fits or phi < math.radians(89.0):
+            z_turn = max(c[2] + item_lift, centre[2] + raise_z)
+            turn = [Waypoint("turn", carry(g, q, c, np.array([c[0], c[1], z_turn])))]
+        return grasp_phase(inputs, g, item_lift) + turn + [
             Waypoint("transport", up),
             Waypoint("lower", down, linear=True),
             Waypoint("release", down, "open", dwell_s=CLOSE_DWELL_S),
