@@ -243,6 +243,11 @@ RIM_HALF_WALL = 0.002
 #: the approach) then cover the top 35 mm of the wall, the lever over which their pressure
 #: resists the body's weight turning it about a horizontal axis across the pads.
 RIM_PINCH_DEPTH = 0.025
+#: Lean of a bowl's rim pinch (rad): the approach turned toward the bowl's axis so that the
+#: flat pads follow the chord of its wall, which curves inward below the rim (a vertical pinch
+#: touched the outer wall only at the rim and the inner one only low down, a couple that let
+#: the bowl's weight turn it 20° in the hand).
+RIM_PINCH_LEAN = math.radians(12.0)
 
 
 def rim_pinch(inputs: PrimitiveInputs) -> bool:
@@ -273,6 +278,26 @@ def rim_pinch_direction(inputs: PrimitiveInputs) -> np.ndarray:
     return d if d @ toward_base >= 0 else -d
 
 
+def loop_handle(inputs: PrimitiveInputs) -> bool:
+    """Whether a poured container is held by an upright loop handle on its side (a teapot's: a
+    grasp region whose axis is near vertical on a container too wide to close the hand across)."""
+    if inputs.relation is not Relation.POUR or inputs.held_center is None or body_grasp(inputs):
+        return False
+    a = unit(np.asarray(inputs.grasp_axis, float), np.array([1.0, 0.0, 0.0]))
+    hd = horizontal(np.asarray(inputs.grasp_point, float) - np.asarray(inputs.held_center, float))
+    return inputs.grasp_part == "grasp" and abs(a[2]) >= math.cos(math.radians(45.0)) and float(np.linalg.norm(hd)) > 0.01
+
+
+def loop_handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
+    """Horizontal unit direction from the held container's centre toward its loop handle."""
+    return unit(horizontal(np.asarray(inputs.grasp_point, float) - np.asarray(inputs.held_center, float)))
+
+
+#: Fingertips of a loop-handle grasp above the table, as a fraction of the body's height
+#: (a teapot's handle joins its body at 0.3 and 0.8 of its height).
+LOOP_GRASP_TIP = 0.33
+
+
 def rim_opening_center(inputs: PrimitiveInputs) -> np.ndarray:
     """Centre of the held container's opening at its rim (rest, world)."""
     c = np.asarray(inputs.held_center, float)
@@ -295,6 +320,21 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
         p = np.array([c[0], c[1], 0.0]) + (inputs.held_opening_radius - RIM_HALF_WALL) * d
         p[2] = max(inputs.held_height - min(RIM_PINCH_DEPTH, 0.5 * inputs.held_height), MIN_GRASP_Z)
         x = d if d @ natural >= 0 else -d
+        z = -UP
+        r = np.column_stack([x, np.cross(z, x), z])
+        if inputs.grasp_part == "wrap-grasp":  # no handle: a bowl's curved wall
+            r = rot(np.cross(UP, d), RIM_PINCH_LEAN) @ r
+        return _vary(r, p, variant)
+    if loop_handle(inputs):
+        # a teapot's handle held as a hand holds it, from above: the fingers straddle the loop
+        # and close across its width, the pads (35 mm along the approach) lying along its
+        # outer bar, so the body's weight turns it about the closing axis against friction
+        # spread over the pads' length
+        radial = loop_handle_direction(inputs)
+        x = unit(np.cross(UP, radial))
+        if x @ natural < 0:
+            x = -x
+        p = np.array([g[0], g[1], max(LOOP_GRASP_TIP * inputs.held_height + 0.01, MIN_GRASP_Z)])
         z = -UP
         r = np.column_stack([x, np.cross(z, x), z])
         return _vary(r, p, variant)

@@ -7,14 +7,20 @@ import math
 import numpy as np
 
 from mrg_pipeline.motion.primitives.base import (
+    PRE_GRASP,
+    UP,
     GraspVariant,
     PrimitiveInputs,
     Waypoint,
+    body_grasp,
     carry,
     functional_point,
     grasp_frame,
     grasp_phase,
     lift_height,
+    loop_handle,
+    loop_handle_direction,
+    pose_of,
     rim_opening_center,
     rim_pinch,
     rim_pinch_direction,
@@ -30,6 +36,10 @@ POUR_LIP_HEIGHT = 0.05
 #: first (the container then stays between the hand and the target, no turn of the wrist),
 #: then tangential, then toward the base.
 RIM_PINCH_ACTIONS = (3, 0, 1, 2)
+#: A body grasp's pre-grasp is raised this much over the grasp height (m): the hand then comes
+#: down onto the cup from above and behind, not along the table, where the joint move to a
+#: low pre-grasp swept the arm through a neighbouring pot.
+BODY_PRE_GRASP_RISE = 0.08
 
 
 def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -51,6 +61,14 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
         w0 = -rim_pinch_direction(inputs)
         yaw = yaw_to(w0, w)
         lip0 = f0 + inputs.held_opening_radius * w0
+    elif loop_handle(inputs):
+        # a teapot pours away from its handle (its spout's side)
+        w = dirs[RIM_PINCH_ACTIONS[variant.action % 4]]
+        f0 = functional_point(inputs)
+        w0 = -loop_handle_direction(inputs)
+        yaw = yaw_to(w0, w)
+        r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
+        lip0 = f0 + r_lip * w0
     else:
         w = dirs[variant.action % 4]
         f0 = functional_point(inputs)
@@ -60,10 +78,14 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
                           held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw)
-    return grasp_phase(inputs, g, lift) + [
+    phase = grasp_phase(inputs, g, lift)
+    if body_grasp(inputs):
+        pre = g.p - PRE_GRASP * g.r[:, 2] + BODY_PRE_GRASP_RISE * UP
+        phase[0] = Waypoint("pre_grasp", pose_of(g.r, pre), "open")
+    return phase + [
         # a turned body is carried along a straight path (a joint move swung a pot 50° off
         # upright and into the target on the way)
-        Waypoint("transport", over, linear=bool(rim_pinch(inputs))),
+        Waypoint("transport", over, linear=bool(rim_pinch(inputs) or loop_handle(inputs))),
         *tilt,
         *untilt(tilt),
         Waypoint("upright", over),

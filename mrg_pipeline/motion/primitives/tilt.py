@@ -15,7 +15,6 @@ from mrg_pipeline.motion.primitives.base import (
     rot,
 )
 
-
 #: The wrist's centre behind the tool frame along the approach (m): the tool frame is 0.130 m
 #: beyond the end-effector flange, the lower wrist's joint a further ~0.06 m back.
 WRIST_REACH = 0.19
