@@ -12,7 +12,7 @@ Test-only fault hook
 A test needs a worker that dies or hangs. The bench process reads the environment variable
 :data:`FAULT_ENV` (``MRG_BENCH_TEST_FAULT``) once and hands its value to every job;
 ``"JOB:N:kill"`` makes the first ``N`` attempts of job ``JOB`` SIGKILL their own process when
-the capture stage is recorded (the episode file is open, so a ``.partial`` is left behind),
+the scene stage is recorded (the episode file is open, so a ``.partial`` is left behind),
 ``"JOB:N:hang"`` makes them sleep there instead (for ``--timeout``). Several entries are
 separated by commas. Nothing in the package sets this variable; with it unset (production)
 the hook does nothing.
@@ -29,7 +29,7 @@ from typing import Any
 from mrg_pipeline.bench.jobs import Job
 
 FAULT_ENV = "MRG_BENCH_TEST_FAULT"
-FAULT_STAGE = "capture"
+FAULT_STAGE = "scene"
 
 
 def fault_for(job: Job, attempt: int) -> str:
