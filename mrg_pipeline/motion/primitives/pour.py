@@ -32,6 +32,10 @@ from mrg_pipeline.motion.primitives.tilt import held_hull, tilt_sequence, untilt
 POUR_ANGLE = math.radians(140.0)
 #: Height of the pouring lip over the target rim (m).
 POUR_LIP_HEIGHT = 0.05
+#: The lip is held this far short of the target's centre, against the pour direction (m) ...
+POUR_LEAD = 0.025
+#: ... but at most this fraction of the target's opening radius.
+POUR_LEAD_FRACTION = 0.4
 #: Order of :func:`target_directions` tried for a rim-pinched container: away from the base
 #: first (the container then stays between the hand and the target, no turn of the wrist),
 #: then tangential, then toward the base.
@@ -43,8 +47,9 @@ BODY_PRE_GRASP_RISE = 0.08
 
 
 def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the container, carry its opening over the target, tilt it 125° so that its lip
-    (the rim point that goes lowest) stays 5 cm above the target's rim over the effect point;
+    """Grasp the container, carry its opening over the target, tilt it 140° (beads stick to a
+    vertical wall tilted less than ~131°) so that its lip (the rim point that goes lowest) stays
+    5 cm above the target's rim, :data:`POUR_LEAD` short of the effect point;
     hold 2 s; turn upright. ``variant.action`` picks the tilt direction (:func:`target_directions`).
 
     A rim-pinched container (:func:`base.rim_pinch`) pours over the lip opposite the pinch,
@@ -74,7 +79,10 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
         f0 = functional_point(inputs)
         r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
         lip0 = f0 + r_lip * w
-    lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT])
+    # the beads leave the lip moving along w (they slide out down the tilted wall) and fell
+    # 5 cm beyond the lip onto a pot's rim: the lip is held short of the target's centre
+    lead = min(POUR_LEAD, POUR_LEAD_FRACTION * inputs.target_opening_radius)
+    lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT]) - lead * w
     over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
                           held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw)
