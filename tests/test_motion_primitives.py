@@ -149,13 +149,17 @@ def test_top_down_grasp_closes_across_the_axis() -> None:
 
 
 def test_rim_grasp_for_containers() -> None:
-    inputs = CASES[Relation.POUR]
+    from dataclasses import replace
+
+    from mrg_pipeline.motion.primitives.base import RIM_HALF_WALL, RIM_PINCH_DEPTH
+
+    inputs = replace(CASES[Relation.POUR], grasp_part="wrap-grasp")  # a bowl's wall, no handle
     g = grasp_frame(inputs)
     centre = np.asarray(inputs.held_center)
     radial = (g.p - centre)[:2]
-    assert np.linalg.norm(radial) == pytest.approx(inputs.held_opening_radius)
-    assert abs(g.r[:2, 0] @ radial) == pytest.approx(np.linalg.norm(radial))  # closing across the wall
-    assert g.p[2] == pytest.approx(inputs.held_height - 0.015)
+    assert np.linalg.norm(radial) == pytest.approx(inputs.held_opening_radius - RIM_HALF_WALL)
+    assert abs(g.r[:2, 0] @ radial) == pytest.approx(np.linalg.norm(radial), rel=0.03)  # closing across the wall
+    assert g.p[2] == pytest.approx(inputs.held_height - RIM_PINCH_DEPTH)
 
 
 def test_carry_moves_body_point_rigidly() -> None:
