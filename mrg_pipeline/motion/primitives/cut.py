@@ -1,8 +1,40 @@
-"""Cut: turn a held blade edge-down over the target and press it through."""
+"""Cut: turn a held blade edge-down over the target and press it through.
+
+The knife is grasped top-down across its handle (``base.grasp_frame``), so once the blade is
+turned edge-down the fingers close along the blade's plane and the hand approaches the handle
+from the side (the approach is the blade plane's normal). The held-body rotation is
+``Q = P · L · Y`` (all world-frame rotations, applied right to left):
+
+* ``Y``: a yaw about world z that turns the blade so that the hand, whose approach after the
+  roll points along ``−Y ê₀`` (``ê₀`` the edge's horizontal rest direction), reaches *away
+  from the arm's base* at the target (azimuth ψ of the effect point, plus an action's
+  offset): ``Y ê₀ = −(cos(ψ + δ), sin(ψ + δ), 0)``.
+* ``L``: a roll about the handle by ``90° − λ`` turning the edge down: ``ê = cos(90° − λ) Y ê₀
+  − sin(90° − λ) ẑ``. A lean λ > 0 leaves the blade plane λ off vertical and points the
+  approach λ below the horizontal, which lifts the gripper's base (13 cm wide along the
+  closing axis, which the roll turns toward vertical) off the table.
+* ``P``: a tip-down pitch γ about ``ẑ × d`` (``d`` the handle→blade direction after ``Y``),
+  which raises the hand (held ``|functional_offset|`` behind the blade centre) by about
+  ``|offset| sin γ`` above the edge.
+
+The edge point ``edge₀ = functional point + functional_half_width · ê₀`` (the edge under the
+blade's centre) is carried to ``(e_x, e_y, CUT_DEPTH_FRACTION · h)`` at the end of the
+press; the press is a straight line along ``ê`` (within the blade's own plane, as a knife is
+pushed through food) starting where the edge is :data:`ABOVE` over the target's top, and the
+withdrawal goes back along it. Transport carries the knife, already turned, to
+:data:`TRANSPORT_ABOVE` over that start. The blade passes into foods (they are cuttable:
+:mod:`mrg_pipeline.sim.cutting`); the handle and the hand must stay clear of the food, which
+the pitch's raise of the handle and the lean provide.
+
+Actions (``variant.action``, :data:`CUT_STYLES`): (lean, pitch, azimuth offset) in degrees —
+the planner takes the first that is reachable, so the gentlest style that keeps the hand off
+the table is used (a tall cleaver blade needs no pitch; a short knife blade needs the pitch).
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -22,37 +54,95 @@ from mrg_pipeline.motion.primitives.base import (
     unit,
 )
 
-CUT_PITCH = math.radians(30.0)
 #: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
 CUT_DEPTH_FRACTION = 0.1
 DEFAULT_BLADE_HALF_WIDTH = 0.015
+#: Height of the edge over the target's top where the press starts (m).
+ABOVE = 0.02
+#: Height of the edge over the target's top at the end of the transport (m).
+TRANSPORT_ABOVE = 0.06
+#: (lean λ, tip-down pitch γ, approach azimuth offset δ) of each action, degrees.
+CUT_STYLES: tuple[tuple[float, float, float], ...] = ((30.0, 0.0, 0.0), (30.0, 15.0, 0.0), (30.0, 30.0, 0.0))
+#: Largest move of the handle grasp toward the blade (m) and the distance it keeps from the
+#: blade's heel (m: the fingers are 2 cm wide along the handle).
+GRASP_SHIFT_MAX = 0.025
+HEEL_CLEARANCE = 0.02
+#: Hold at the end of the press (s).
+PRESS_DWELL_S = 0.5
+
+
+def edge_rest_direction(inputs: PrimitiveInputs) -> np.ndarray:
+    """Horizontal unit direction from the blade's centre to its edge at rest: the observed
+    ``edge_direction``, else the part of the functional offset across the handle (a knife's
+    handle is on the spine side of its blade)."""
+    dh = handle_direction(inputs)
+    if inputs.edge_direction is not None:
+        return unit(horizontal(np.asarray(inputs.edge_direction, float)))
+    off = horizontal(np.asarray(inputs.functional_offset, float))
+    return unit(off - (off @ dh) * dh, np.cross(UP, dh))
+
+
+def cut_rotation(inputs: PrimitiveInputs, lean: float, pitch: float, azimuth_offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, ê): the held knife's rotation from rest (module docstring) and the edge direction
+    it gives (world, unit)."""
+    e = np.asarray(inputs.effect_point, float)
+    ed = edge_rest_direction(inputs)
+    psi = math.atan2(e[1], e[0]) + azimuth_offset
+    want = -np.array([math.cos(psi), math.sin(psi), 0.0])  # Y ê₀: the hand reaches outward
+    yaw = rot(UP, math.atan2(float(np.cross(ed, want)[2]), float(ed @ want)))
+    ed_y = yaw @ ed
+    dh_y = yaw @ handle_direction(inputs)
+    roll = rot(np.cross(ed_y, -UP), math.pi / 2 - lean)
+    tip = rot(np.cross(UP, dh_y), pitch)
+    q = tip @ roll @ yaw
+    edge = q @ ed  # the in-plane direction of the edge after the rotation
+    return q, unit(edge)
+
+
+def near_blade_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
+    """``inputs`` with the grasp point moved along the handle toward the blade, by up to
+    :data:`GRASP_SHIFT_MAX` while staying :data:`HEEL_CLEARANCE` from the blade's heel (the
+    grasp-to-blade-centre distance along the handle less the blade's half length), along the
+    grasp axis (so its height follows the handle's slope); the functional offset is updated
+    so the functional point stays put. A cleaver's blade, centred ~10 cm from the handle's
+    middle, turns a pinch about the closing axis with more torque than the pads' friction
+    holds; held nearer the blade, as a person holds it, the lever is shorter."""
+    if inputs.functional_half_length <= 0:
+        return inputs
+    dh = handle_direction(inputs)
+    off = np.asarray(inputs.functional_offset, float)
+    along = float(horizontal(off) @ dh)
+    shift = float(np.clip(along - inputs.functional_half_length - HEEL_CLEARANCE, 0.0, GRASP_SHIFT_MAX))
+    a = np.asarray(inputs.grasp_axis, float)
+    ah = horizontal(a)
+    if shift <= 0 or np.linalg.norm(ah) < 0.5:
+        return inputs
+    step = shift * (a if a @ dh >= 0 else -a) / float(np.linalg.norm(ah))
+    g = np.asarray(inputs.grasp_point, float) + step
+    return replace(inputs, grasp_point=tuple(float(x) for x in g), functional_offset=tuple(float(x) for x in off - step))
 
 
 def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the knife, roll it 90° about its handle so the edge faces down, pitch the blade
-    tip down (30°, or 45°/15° by ``variant.action``), bring the edge point under the blade
-    centre 3 cm over the target at the effect point, press it down to 10% of the target's
-    height (linear, 0.5 s hold), withdraw."""
+    """Grasp the knife's handle near the blade, turn it edge-down over the target
+    (transport), press the edge along its own direction to :data:`CUT_DEPTH_FRACTION` of the
+    target's height, hold, withdraw (module docstring)."""
+    inputs = near_blade_grasp(inputs)
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
-    dh = handle_direction(inputs)
-    if inputs.edge_direction is not None:
-        ed = unit(horizontal(np.asarray(inputs.edge_direction, float)))
-    else:
-        off = horizontal(np.asarray(inputs.functional_offset, float))
-        ed = unit(off - (off @ dh) * dh, np.cross(UP, dh))
     hw = inputs.functional_half_width if inputs.functional_half_width > 0 else DEFAULT_BLADE_HALF_WIDTH
-    roll = rot(np.cross(ed, -UP), math.pi / 2)
-    pitch = (CUT_PITCH, math.radians(45.0), math.radians(15.0))[variant.action % 3]
-    q = rot(np.cross(UP, dh), pitch) @ roll
-    edge0 = f0 + hw * ed
-    above = np.array([e[0], e[1], inputs.target_height + 0.03])
-    press = np.array([e[0], e[1], CUT_DEPTH_FRACTION * inputs.target_height])
+    lean, pitch, dpsi = (math.radians(a) for a in CUT_STYLES[variant.action % len(CUT_STYLES)])
+    q, edge_dir = cut_rotation(inputs, lean, pitch, dpsi)
+    edge0 = f0 + hw * edge_rest_direction(inputs)
+    h = inputs.target_height
+    press = np.array([e[0], e[1], CUT_DEPTH_FRACTION * h])
+    down = -edge_dir[2]  # > 0: the edge faces down
+    start = press - ((1.0 - CUT_DEPTH_FRACTION) * h + ABOVE) / down * edge_dir
+    high = start + (TRANSPORT_ABOVE - ABOVE) * UP
     return grasp_phase(inputs, g, lift) + [
-        Waypoint("transport", carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))),
-        Waypoint("align", carry(g, q, edge0, above)),
-        Waypoint("press", carry(g, q, edge0, press), dwell_s=0.5, linear=True, contact=True),
-        Waypoint("withdraw", carry(g, q, edge0, above), linear=True),
+        Waypoint("transport", carry(g, q, edge0, high)),
+        Waypoint("align", carry(g, q, edge0, start), linear=True),
+        Waypoint("press", carry(g, q, edge0, press), dwell_s=PRESS_DWELL_S, linear=True, contact=True),
+        Waypoint("withdraw", carry(g, q, edge0, high), linear=True),
     ]
