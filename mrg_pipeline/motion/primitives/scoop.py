@@ -1,4 +1,33 @@
-"""Scoop: dip a held tool's head into the target's contents, sweep, lift and hold."""
+"""Scoop: push the held tool's head under the target's contents, against its wall, level it
+under them, lift and hold.
+
+Why against the wall
+--------------------
+The contents are a sparse layer of 6 mm beads that roll to one side of the floor. A head
+pushed slowly under a lone bead does not lift it: the bead rolls ahead of the leading edge (it
+would have to be hit at about 0.5 m/s to ride up the head). Pinned between the leading edge
+and the container's wall it cannot roll away, so the thin edge (a spoon's rim, a fork's or
+turner's ground tip, see ``scene/library/tools.py``) slides under it; levelling the head then
+rolls it into the bowl (or onto the blade). This is how one gathers the last peas of a plate.
+
+The motion, from what the affordance stage observed
+---------------------------------------------------
+``contents_point`` (the centroid of the seen contents) gives where the beads lie; the head is
+turned so that its tip points from the opening's centre toward them (or up to ±40° off that,
+``variant.action``), pitched tip-down, dipped behind them to just above the floor, pushed
+along the floor until the tip is :data:`PUSH_PAST` beyond their centroid, levelled about its
+tip to the flattest pitch whose handle still clears the rim on the far side (raising the tip
+so the head's bottom stays above the floor), lifted straight out, levelled, and held 1 s.
+
+Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
+handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
+a dish (spoon, ladle): its outer profile along the axis is modelled as the parabola
+z = h·(x/ℓ)² with ``h`` = :data:`DISH_LIP_RATIO` × the centroid's height (the rim's height;
+seen from above, a bowl's visible points centre about ⅔ of the way up) and ℓ the tip
+distance. Pitched tip-down by θ its lowest point is the tip's rim when tan θ ≥ 2h/ℓ, else a
+point of its bottom (:func:`_below_tip`). Otherwise the head is flat (fork, turner) and its
+tip's lower edge is its lowest point at any tip-down pitch.
+"""
 
 from __future__ import annotations
 
@@ -16,74 +45,161 @@ from mrg_pipeline.motion.primitives.base import (
     grasp_frame,
     grasp_phase,
     handle_direction,
+    horizontal,
     lift_height,
     rot,
-    tool_directions,
+    unit,
     yaw_to,
 )
 
-SCOOP_PITCH = math.radians(35.0)
-#: Head-down pitches tried for the dip, smallest first (see :func:`scoop`).
-SCOOP_PITCHES = (math.radians(35.0), math.radians(45.0), math.radians(55.0))
-#: The handle's underside below the line through the observed head point (m), and the
-#: clearance it keeps over the target's near rim (m).
-SCOOP_HANDLE_THICKNESS = 0.008
-SCOOP_RIM_CLEARANCE = 0.01
-#: Height of the scoop head's lowest point above the target's observed floor at the dip (m).
-SCOOP_DIP = -0.002
-#: Half length of a scoop head when unobserved (m).
-DEFAULT_HEAD_HALF_LENGTH = 0.025
+#: Head yaws tried (variant.action), relative to the direction from the opening's centre
+#: toward the contents (deg).
+SCOOP_YAWS = (0.0, 40.0, -40.0, 70.0)
+#: Tip-down pitch of a dish while it is pushed (rad): past its rim's slope (≈ 50°), so its rim
+#: leads at the floor.
+DISH_PUSH_PITCH = math.radians(58.0)
+#: Tip-down pitch of a flat head while it is pushed (rad).
+FLAT_PUSH_PITCH = math.radians(18.0)
+#: Observed head centroid heights above this (m) mean a dish (module docstring).
+DISH_MIN_Z = 0.006
+#: A dish's rim height over its observed centroid's height.
+DISH_LIP_RATIO = 1.5
+#: Height of the head's lowest point over the observed floor while pushing (m).
+PUSH_CLEARANCE = 0.0005
+#: How far the tip is pushed beyond the contents' centroid (m), and how far behind it it
+#: starts (m; at most 0.6 of the opening's radius from the centre).
+PUSH_PAST = 0.010
+PUSH_FROM = 0.045
+#: The handle's underside below the line through the tip along the tool, and its clearance
+#: over the rim (m).
+HANDLE_DROP = 0.008
+RIM_CLEARANCE = 0.008
+#: Clearance of the head's back half and the handle from the target's wall (m).
+WALL_CLEARANCE = 0.004
+#: Height of the tip above the observed floor after levelling, on top of the head's depth
+#: below it (m).
+LEVEL_RAISE = 0.002
+#: The floor reaches at least this fraction of the opening's radius, or the contents.
+FLOOR_RADIUS = 0.3
+#: Default tip distance of an unobserved head (m).
+DEFAULT_TIP = 0.025
+
+
+def _below_tip(theta: float, h: float, ell: float) -> float:
+    """How far a dish's lowest point lies below its tip's rim, pitched tip-down by ``theta``
+    (profile z = h·(x/ℓ)², x along the tool from the head's centre, tip at x = ℓ)."""
+    if h <= 0.0:
+        return 0.0
+    c, s = math.cos(theta), math.sin(theta)
+    tip = h * c - ell * s
+    if s <= 0.0:
+        return tip  # level (or tip-up): the bottom, h below the rim when level
+    x = min(ell, ell * ell * s / (2.0 * h * c)) if c > 1e-9 else ell
+    x = max(-ell, x)
+    return tip - (h * (x / ell) ** 2 * c - x * s)
 
 
 def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the scooping tool, lift it, turn it about the vertical so its head points along
-    ``variant.action``'s direction (:func:`tool_directions`: by default away from the base)
-    and pitch the head down; dip it into the contents just short of the opening's centre,
-    drag it toward the far side while easing the pitch and rising a little (the head's bowl
-    runs under the beads), then lift it out while levelling it, and hold 1 s above the rim.
-
-    Heights are those of the head's *lowest* point: at rest the head lies on the table, so its
-    lowest point is ``f0_z`` below the observed head point, and pitched by θ about a horizontal
-    axis through that point it drops a further ``hl·sin θ`` (``hl`` the head's half length).
-    The pitch is the smallest of :data:`SCOOP_PITCHES` for which the handle, which rises from
-    the head toward the hand at that angle, passes the near rim with :data:`SCOOP_RIM_CLEARANCE`
-    (a flat spoon cannot be levelled at the bottom of a deep bowl)."""
+    """Grasp the scooping tool, lift it, push its head under the contents against the wall,
+    level it, lift it out and hold 1 s (module docstring)."""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
+    c = horizontal(e)
     dh0 = handle_direction(inputs)
-    d = tool_directions(e, dh0)[variant.action % 4]
+    R = max(inputs.target_opening_radius, 0.03)
+    rim, floor = inputs.rim_height, inputs.floor_height
+    ell = inputs.functional_tip or inputs.functional_half_length or DEFAULT_TIP
+    dish = f0[2] > DISH_MIN_Z
+    h = DISH_LIP_RATIO * f0[2] if dish else 0.0
+    # the tool's tip at rest: a dish's rim, a flat head's lower edge
+    tip0 = np.array([f0[0], f0[1], h]) + ell * dh0
+
+    cp = horizontal(np.asarray(inputs.contents_point, float)) if inputs.contents_point is not None else c
+    toward = cp - c
+    if np.linalg.norm(toward) < 0.15 * R:  # contents in the middle: push away from the base
+        toward = horizontal(c)
+    u = unit(toward, np.array([1.0, 0.0, 0.0]))
+    d = rot(UP, math.radians(SCOOP_YAWS[variant.action % len(SCOOP_YAWS)])) @ u
     yaw = yaw_to(dh0, d)
     n = np.cross(UP, d)
-    r = max(inputs.target_opening_radius, 0.03)
-    hl = inputs.functional_tip or inputs.functional_half_length or DEFAULT_HEAD_HALF_LENGTH
-    rim, floor = inputs.rim_height, inputs.floor_height
 
-    def drop(theta: float) -> float:  # observed head point above the head's lowest point
-        return hl * math.sin(theta) + f0[2] * math.cos(theta)
+    end = cp + PUSH_PAST * d
+    start = cp - PUSH_FROM * d
+    if np.linalg.norm(start - c) > 0.6 * R:  # keep the start over the floor
+        # the point on the line through cp along d, 0.6 R from the centre, behind cp
+        b = float((cp - c) @ d)
+        q = float((cp - c) @ (cp - c)) - (0.6 * R) ** 2
+        s = b + math.sqrt(max(b * b - q, 0.0))
+        start = cp - max(min(s, PUSH_FROM), 0.01) * d
 
-    def handle_clear(theta: float, a: float, low: float) -> bool:
-        # head point at e + a·d, lowest point at ``low``; the near rim is r + a behind it
-        return low + drop(theta) + (r + a) * math.tan(theta) - SCOOP_HANDLE_THICKNESS >= rim + SCOOP_RIM_CLEARANCE
+    w = max(inputs.functional_half_width, 0.01)
+    # sample points of the tool, as (distance behind the tip along the tool, sideways, depth
+    # below the line through the tip along the tool): the head's outline and bottom, then the
+    # handle (its underside HANDLE_DROP below that line) up to the hand
+    body = [(a, sd * w * math.sqrt(max(0.0, 1.0 - ((ell - a) / ell) ** 2)), h * (1.0 - ((ell - a) / ell) ** 2))
+            for a in np.linspace(0.0, 2.0 * ell, 9) for sd in (-1.0, 0.0, 1.0)]
+    body += [(2.0 * ell + a, sd * 0.008, HANDLE_DROP) for a in np.linspace(0.0, 0.12, 13) for sd in (-1.0, 1.0)]
 
-    a_dip, a_end = -0.2 * r, 0.3 * r
-    low_dip = floor + SCOOP_DIP
-    low_end = low_dip + 0.004
-    theta = next((t for t in SCOOP_PITCHES if handle_clear(t, a_dip, low_dip)), SCOOP_PITCHES[-1])
-    theta_end = next((t for t in sorted(SCOOP_PITCHES + (theta * 0.6,)) if t <= theta and handle_clear(t, a_end, low_end)), theta)
+    floor_r = max(float(np.linalg.norm(cp - c)), FLOOR_RADIUS * R)  # the beads lie on the floor
 
-    def at(a: float, low: float, th: float) -> np.ndarray:
-        p = e + a * d
-        return np.array([p[0], p[1], low + drop(th)])
+    def wall_r(z: float) -> float:
+        """A conservative radius of the target's inner wall at height z: the cone from the
+        floor's edge (``floor_r``) to the rim (a bowl's or wok's wall bulges outside it, a pot's
+        stands outside it)."""
+        f = min(max((z - floor) / max(rim - floor, 1e-3), 0.0), 1.0)
+        return floor_r + (R - RIM_CLEARANCE - floor_r) * f
 
-    pitch = lambda th: rot(n, th) @ yaw
-    above = rim + 0.02
+    def clears(p: np.ndarray, z_tip: float, theta: float) -> bool:
+        """Whether every sample point of the tool, with its tip at (p, z_tip) pitched tip-down by
+        theta, is inside the target's conservative wall (:func:`wall_r`; the head's front half,
+        which is to reach the wall, only inside the rim) or above the rim."""
+        ct, st = math.cos(theta), math.sin(theta)
+        for a, side, depth in body:
+            q = p - a * ct * d + side * n
+            z = z_tip + a * st - depth * ct
+            if z >= rim + RIM_CLEARANCE:
+                continue
+            limit = R - RIM_CLEARANCE if a < ell else wall_r(z) - WALL_CLEARANCE
+            if np.linalg.norm(q - c) > limit:
+                return False
+        return True
+
+    def pose(p: np.ndarray, z_tip: float, theta: float):
+        return carry(g, rot(n, theta) @ yaw, tip0, np.array([p[0], p[1], z_tip]))
+
+    push_pitch = DISH_PUSH_PITCH if dish else FLAT_PUSH_PITCH
+    z_at = lambda theta, raise_=0.0: floor + PUSH_CLEARANCE + raise_ + _below_tip(theta, h, ell)  # noqa: E731
+    # the flattest pitch from push_pitch up, and the longest run-up, at which the tool clears
+    # the rim both at the start and at the end of the push
+    theta_in, start = push_pitch, cp - PUSH_FROM * d
+    for th in np.arange(push_pitch, math.radians(80.0), math.radians(4.0)):
+        runs = [k for k in (PUSH_FROM, 0.035, 0.025, 0.015)
+                if np.linalg.norm(cp - k * d - c) <= floor_r and clears(cp - k * d, z_at(th), th)]
+        if runs and clears(end, z_at(th), th):
+            theta_in, start = float(th), cp - runs[0] * d
+            break
+    z_in = z_at(theta_in)
+    # level about the tip, as flat as the far rim lets the tool go
+    theta_lv = theta_in
+    for k in range(0, 13):
+        th = theta_in * k / 12
+        if clears(end, z_at(th, LEVEL_RAISE), th):
+            theta_lv = th
+            break
+    z_lv = z_at(theta_lv, LEVEL_RAISE)
+    theta_mid = 0.5 * (theta_in + theta_lv)
+    z_mid = floor + PUSH_CLEARANCE + 0.5 * LEVEL_RAISE + _below_tip(theta_mid, h, ell)
+    above = rim + 0.03 + _below_tip(theta_in, h, ell)
+    out_z = rim + 0.04 + _below_tip(0.0, h, ell)
     return grasp_phase(inputs, g, lift) + [
-        Waypoint("transport", carry(g, yaw, f0, np.array([e[0], e[1], max(lift + f0[2], rim + 0.04 + drop(theta))]) - 0.0 * d)),
-        Waypoint("over", carry(g, pitch(theta), f0, at(a_dip, above, theta))),
-        Waypoint("dip", carry(g, pitch(theta), f0, at(a_dip, low_dip, theta)), linear=True, contact=True),
-        Waypoint("sweep", carry(g, pitch(theta_end), f0, at(a_end, low_end, theta_end)), linear=True, contact=True),
-        Waypoint("scoop_up", carry(g, pitch(theta_end * 0.5), f0, at(0.45 * r, floor + 0.5 * (rim - floor), theta_end * 0.5)), linear=True, contact=True),
-        Waypoint("scoop_lift", carry(g, yaw, f0, at(0.3 * r, rim + 0.03, 0.0)), dwell_s=1.0, linear=True),
+        Waypoint("transport", carry(g, yaw, f0, np.array([start[0], start[1], max(lift + f0[2], above + 0.03)]))),
+        Waypoint("over", pose(start, above, theta_in)),
+        Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
+        Waypoint("push", pose(end, z_in, theta_in), linear=True, contact=True),
+        Waypoint("tuck", pose(end + 0.002 * d, z_mid, theta_mid), linear=True, contact=True),
+        Waypoint("level", pose(end + 0.002 * d, z_lv, theta_lv), linear=True, contact=True),
+        Waypoint("scoop_up", pose(end, max(z_lv, rim + 0.03 + _below_tip(theta_lv, h, ell)), theta_lv), linear=True),
+        Waypoint("scoop_lift", pose(end, out_z, 0.0), dwell_s=1.0),
     ]

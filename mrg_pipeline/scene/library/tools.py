@@ -245,9 +245,21 @@ def _arched_handle(start: tuple[float, float], length: float, lift: float, width
 
 def _spoon_like(category: str, p: Mapping[str, Any], split: str, head_r: float, sy: float, depth: float,
                 foot: float, wall: float, handle_len: float, lift: float) -> ObjectModel:
+    """A spoon or ladle: an elliptical bowl (``head_r`` half length, ``sy`` width ratio, ``depth``
+    deep outside) and an arched handle.
+
+    The bowl's outer profile is a paraboloid over a small flat foot, z = depth·((r − r_f)/(R − r_f))²
+    (r_f = ``foot``·R), as a real spoon's bowl: its wall is flat near the foot and steepest at
+    the rim, where it rises at atan(2·depth/(R − r_f)) (≈ 50° for a tablespoon's 13 mm-deep,
+    55 mm-long bowl). So a spoon pitched tip-down by more than that touches with the thin rim at
+    its tip first (it can slide under what lies on a floor), while pitched by less its bowl
+    still holds what is in it. Collision: the shell's bottom frustum and 3 × 14 wall sectors
+    (the chords of the profile, ≤ 3° below its slope)."""
     mat = MATERIALS[p["material"]]
-    s = shell(profile(lambda u: head_r * foot + head_r * (1 - foot) * np.sqrt(1 - (1 - u) ** 2), depth, 10),
-              wall, max(wall, 0.003), 0.003, segments=40, sectors=12, bands=2)
+    rf = head_r * foot
+    s = np.linspace(0.0, 1.0, 12)
+    outer = np.stack([rf + (head_r - rf) * s, depth * s ** 2], axis=1)
+    s = shell(outer, wall, max(wall, 0.003), 0.003, segments=40, sectors=14, bands=3)
     scale = (1.0, sy, 1.0)
     head = M.transform(M.merge(s.body, s.rim, s.interior), scale=scale)
     th, wd = p["handle_thickness"], p["handle_width"]
@@ -263,13 +275,48 @@ def _spoon_like(category: str, p: Mapping[str, Any], split: str, head_r: float, 
 
 def _spoon(p: Mapping[str, Any], split: str) -> ObjectModel:
     a = p["head_length"] / 2
-    return _spoon_like("spoon", p, split, a, p["head_width_ratio"], p["head_depth"], 0.4, 0.0025,
+    return _spoon_like("spoon", p, split, a, p["head_width_ratio"], p["head_depth"], 0.25, 0.0025,
                        p["handle_length"], 0.004)
 
 
 def _ladle(p: Mapping[str, Any], split: str) -> ObjectModel:
     r = p["head_diameter"] / 2
-    return _spoon_like("ladle", p, split, r, 1.0, r * p["depth_ratio"], 0.35, 0.0025, p["handle_length"], 0.006)
+    return _spoon_like("ladle", p, split, r, 1.0, r * p["depth_ratio"], 0.25, 0.0025, p["handle_length"], 0.006)
+
+
+def _bevelled_plate(poly: np.ndarray, thick: float, edge: float, bevel: float) -> np.ndarray:
+    """Points of a flat plate over the convex outline ``poly`` (K, 2), ``thick`` thick, whose top
+    face slopes down over the last ``bevel`` of its length (toward +x) to ``edge`` at the front:
+    a turner's or a fork's ground leading edge. The region is convex (its top is the minimum of
+    two planes), so the points' hull is the plate."""
+    x1 = float(poly[:, 0].max())
+    top = np.minimum(thick, edge + (thick - edge) * (x1 - poly[:, 0]) / bevel)
+    xc = x1 - bevel
+    half = float(np.abs(poly[poly[:, 0] <= xc, 1]).max())  # the outline's half width behind the crease
+    front = poly[poly[:, 0] > xc]
+    crease = np.array([[xc, float(np.clip(y, -half, half)), thick] for y in front[:, 1]])
+    return np.vstack([np.column_stack([poly, np.zeros(len(poly))]), np.column_stack([poly, top]), crease])
+
+
+def _prism_mesh(poly: np.ndarray, top: np.ndarray) -> M.Mesh:
+    """A closed prism over the convex outline ``poly`` (K, 2, counter-clockwise) from z = 0 to the
+    per-vertex heights ``top`` (caps fanned from the centroid, lifted to the outline's highest
+    top)."""
+    k = len(poly)
+    c = poly.mean(axis=0)
+    verts = np.concatenate([np.column_stack([poly, np.zeros(k)]), np.column_stack([poly, top]),
+                            [[c[0], c[1], 0.0], [c[0], c[1], float(top.max())]]])
+    j = np.arange(k)
+    jn = (j + 1) % k
+    cb, ct = 2 * k, 2 * k + 1
+    tris = np.concatenate([np.stack([j, jn, k + j], axis=1), np.stack([jn, k + jn, k + j], axis=1),
+                           np.stack([np.full(k, cb), jn, j], axis=1), np.stack([np.full(k, ct), k + j, k + jn], axis=1)])
+    return (verts.astype(np.float32), tris.astype(np.uint32))
+
+
+def _ccw(poly: np.ndarray) -> np.ndarray:
+    a = np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    return poly if a > 0 else poly[::-1]
 
 
 def _flat_head_tool(category: str, p: Mapping[str, Any], split: str, head: M.Mesh, head_cols: list[Collision],
@@ -286,34 +333,73 @@ def _flat_head_tool(category: str, p: Mapping[str, Any], split: str, head: M.Mes
 
 
 def _fork(p: Mapping[str, Any], split: str) -> ObjectModel:
+    """A table fork: a 3 mm plate (22 mm long) carrying four tines, which thin toward their tips
+    to 1.2 mm as a real fork's are ground (so pushed along a floor, the tips slide under a
+    6 mm bead instead of meeting it at its middle). The tines' gaps (about a seventh of the
+    head width, ≤ 4.3 mm) are narrower than a bead, so for collision the head is one plate."""
     mat = MATERIALS[p["material"]]
     w, bl, tl, t = p["head_width"], 0.022, p["tine_length"], 0.003
+    edge = 0.0012
     n = 4
-    pieces = [M.box((bl, w, t), (bl / 2, 0, t / 2))]
     tw = w / (2 * n - 1)
+    x1 = bl + tl - 0.001
+    taper = lambda x: np.minimum(t, edge + (t - edge) * (x1 - x) / tl)  # noqa: E731
+    pieces = [M.box((bl, w, t), (bl / 2, 0, t / 2))]
     for i in range(n):
         y = -w / 2 + tw / 2 + 2 * i * tw
-        pieces.append(M.box((tl, tw, t), (bl + tl / 2 - 0.001, y, t / 2)))
+        poly = _ccw(np.array([[bl - 0.001, y - tw / 2], [x1, y - tw / 2], [x1, y + tw / 2], [bl - 0.001, y + tw / 2]]))
+        pieces.append(_prism_mesh(poly, taper(poly[:, 0])))
     head = M.merge(*pieces)
-    cols = [Collision.box(((bl + tl) / 2, 0, t / 2), ((bl + tl) / 2, w / 2, t / 2), mat.density)]
+    outline = np.array([[0.0, -w / 2], [x1, -w / 2], [x1, w / 2], [0.0, w / 2]])
+    cols = [convex(_bevelled_plate(outline, t, edge, tl), mat.density)]
     return _flat_head_tool("fork", p, split, head, cols, "scoop", mat, mat, p["handle_length"], 0.006)
 
 
 def _spatula(p: Mapping[str, Any], split: str) -> ObjectModel:
+    """A turner: a 4 mm blade whose top is ground down over its front 15 mm to a 1.2 mm edge
+    (a real turner's bevel, so it slides under what lies on a pan)."""
     mat = MATERIALS[p["material"]]
     hl, hw, t = p["head_length"], p["head_width"], 0.004
-    poly = M.superellipse(hl, hw, 6.0, 28) + np.array([hl / 2, 0.0])
-    head = M.extrude_convex(poly, 0.0, t)
-    cols = [convex(head[0], mat.density)]
+    edge, bevel = 0.0012, 0.015
+    poly = _ccw(M.superellipse(hl, hw, 6.0, 28) + np.array([hl / 2, 0.0]))
+    x1 = float(poly[:, 0].max())
+    head = _prism_mesh(poly, np.minimum(t, edge + (t - edge) * (x1 - poly[:, 0]) / bevel))
+    cols = [convex(_bevelled_plate(poly, t, edge, bevel), mat.density)]
     return _flat_head_tool("spatula", p, split, head, cols, "scoop", mat, MATERIALS[p["handle_material"]],
                            p["handle_length"], 0.008)
 
 
-def _blade_tool(category: str, p: Mapping[str, Any], split: str, poly: np.ndarray, thick: float) -> ObjectModel:
+def _polygon_centroid_y(poly: np.ndarray) -> float:
+    """y of the area centroid of the closed polygon ``poly`` (K, 2) (shoelace formula)."""
+    x, y = poly[:, 0], poly[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    c = x * y1 - x1 * y
+    return float(((y + y1) * c).sum() / (3.0 * c.sum()))
+
+
+def _blade_tool(category: str, p: Mapping[str, Any], split: str, poly: np.ndarray, thick: float,
+                edge_thick: float | None = None) -> ObjectModel:
+    """A blade lying flat (its outline ``poly`` in the xy plane, edge toward −y, spine toward
+    +y; the cutting model, ``sim.cutting.EDGE_LOCAL``, relies on that) and a handle from its
+    heel toward −x. The handle's axis is 2 mm under the spine less half its width, but at
+    least 3 mm on the spine side of the blade's area centroid: a knife's handle is set toward
+    the spine (knuckle room under the edge), so a short blade with a wide handle (a paring
+    knife) has the handle standing proud of its spine rather than below its edge. With
+    ``edge_thick`` the blade is flat-ground: ``thick`` at the spine tapering linearly across
+    its height to ``edge_thick`` at the edge (a planar top face, so still convex)."""
     bmat, hmat = MATERIALS[p["material"]], MATERIALS[p["handle_material"]]
     blade = M.extrude_convex(poly, 0.0, thick)
+    if edge_thick is not None:
+        y0, y1 = float(poly[:, 1].min()), float(poly[:, 1].max())
+
+        def taper(v: np.ndarray) -> np.ndarray:
+            out = v.copy()
+            out[:, 2] = v[:, 2] / thick * (edge_thick + (thick - edge_thick) * (v[:, 1] - y0) / (y1 - y0))
+            return out
+
+        blade = M.map_vertices(blade, taper)
     ln, wd, th = p["handle_length"], p["handle_width"], p["handle_thickness"]
-    y_h = float(poly[:, 1].max()) - wd / 2 - 0.002
+    y_h = max(float(poly[:, 1].max()) - wd / 2 - 0.002, _polygon_centroid_y(poly) + 0.003)
     a = np.radians(p["handle_angle"])
     start = np.array([0.012, y_h, th / 2])
     end = start + ln * np.array([-np.cos(a), 0.0, np.sin(a)])
@@ -336,12 +422,16 @@ def _knife(p: Mapping[str, Any], split: str) -> ObjectModel:
 
 
 def _cleaver(p: Mapping[str, Any], split: str) -> ObjectModel:
+    """A vegetable cleaver: a tall rectangular blade with a rounded front corner, flat-ground
+    from its 3–4 mm spine to a 0.5 mm edge (as a Chinese cleaver is): 0.22–0.27 kg with the
+    handle, within what real vegetable cleavers of this size weigh, where a slab of spine
+    thickness would make 0.35–0.45 kg."""
     ln, hb = p["blade_length"], p["blade_height"]
     rc = 0.25 * hb
     ang = np.linspace(-np.pi / 2, 0, 6)
     corner = np.stack([ln - rc + rc * np.cos(ang), -hb / 2 + rc + rc * np.sin(ang)], axis=1)
     poly = np.vstack([[[0.0, hb / 2], [0.0, -hb / 2]], corner, [[ln, hb / 2]]])
-    return _blade_tool("cleaver", p, split, poly, p["blade_thickness"])
+    return _blade_tool("cleaver", p, split, poly, p["blade_thickness"], edge_thick=0.0005)
 
 
 def _brush(p: Mapping[str, Any], split: str) -> ObjectModel:
