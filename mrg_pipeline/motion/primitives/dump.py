@@ -17,7 +17,7 @@ from mrg_pipeline.motion.primitives.base import (
     lift_height,
     target_directions,
 )
-from mrg_pipeline.motion.primitives.tilt import tilt_sequence
+from mrg_pipeline.motion.primitives.tilt import tilt_sequence, untilt
 
 DUMP_ANGLE = math.radians(120.0)
 #: Height of the held contents centre over the target's top while flipped (m).
@@ -36,8 +36,12 @@ def dump(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     w = target_directions(e)[variant.action % 4]
     over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
     target = np.array([e[0], e[1], inputs.target_height + DUMP_HEIGHT])
+    flip = tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5)
+    # back through the flip's own waypoints: a joint move straight back upright passed the
+    # arm under the table
     return grasp_phase(inputs, g, lift) + [
         Waypoint("transport", over),
-        *tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5),
-        Waypoint("upright", over),
+        *flip,
+        *untilt(flip),
+        Waypoint("upright", over, linear=True),
     ]
