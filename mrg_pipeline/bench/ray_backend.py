@@ -38,6 +38,26 @@ class _Task:
     deadline: float | None
 
 
+def _probe(address: str, timeout_s: float = 5.0) -> None:
+    """A one-line error at once when nothing listens at HOST:PORT (``ray.init`` would retry
+    for minutes). ``auto`` (the cluster this machine is part of) is left to Ray."""
+    import socket
+
+    if address == "auto":
+        return
+    if "://" in address:
+        raise RayError(f"--ray {address}: expected HOST:PORT of the cluster's head (the GCS port of ray start "
+                       "--head), not a Ray Client address")
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise RayError(f"--ray {address}: expected HOST:PORT (e.g. 127.0.0.1:6379) or auto")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as err:
+        raise RayError(f"--ray {address}: no Ray head answers there ({err.strerror or err}); "
+                       "start one with ray start --head") from None
+
+
 class RayBackend:
     """Runs attempts as Ray tasks on the cluster at ``address``."""
 
@@ -49,6 +69,7 @@ class RayBackend:
         except ImportError as err:  # pragma: no cover - ray is a dependency
             raise RayError(f"--ray: the ray package is not installed ({err})") from None
         self._ray = ray
+        _probe(address)
         try:
             ray.init(address=address, logging_level=logging.WARNING, log_to_driver=False)
         except Exception as err:  # ConnectionError, ValueError, auth errors...
