@@ -103,6 +103,8 @@ BENCH_CASES = {
     "missing archive": (lambda t, s: ["--from-archive", str(t / "none"), "--from-stage", "mrg"], "no such folder"),
     "both": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--from-archive", str(t)], "either --suite"),
     "bad timeout": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--timeout", "0"], "--timeout"),
+    "no ray head": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--ray", "127.0.0.1:1"], "no Ray head answers"),
+    "bad ray address": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--ray", "ray://x:10001"], "not a Ray Client"),
     "missing checkpoint": (lambda t, s: ["--suite", str(s), "--methods", "arnet", "--checkpoint", str(t / "x.safetensors")],
                            "no such file"),
 }

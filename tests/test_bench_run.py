@@ -211,3 +211,21 @@ def test_rerun_from_the_mrg_stage_reuses_the_capture_bit_for_bit(local_run, tmp_
         assert stages["mrg"].status == "not available"
     again = _bench("--from-archive", str(archive), "--from-stage", "mrg", "--methods", "dkg", "--out", str(out))
     assert again.returncode == 0 and again.stderr.count("skipped   already complete") == 2, again.stderr
+
+
+def test_rerun_from_the_motion_stage_reuses_mrg_and_affordance(local_run, tmp_path):
+    archive, _ = local_run
+    parent = archive / "tiny-a_oracle.mcap"
+    child = tmp_path / "child.mcap"
+    proc = subprocess.run([str(BIN / "mrg-run"), "--from-episode", str(parent), "--from-stage", "motion",
+                           "--out", str(child)], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    topics = ["/mrg/graph", "/task", "/affordance/result", *CAMERA_TOPICS]
+    a, b = _raw(parent, topics), _raw(child, topics)
+    for topic in topics:
+        assert b[topic][0] == a[topic][0], topic
+    r = EpisodeReader(child)
+    stages = {m.message.stage: m.message.status for m in r.messages("/stage")}
+    assert [stages[s] for s in ("scene", "capture", "mrg", "recognition", "affordance")] == ["reused"] * 5
+    assert stages["motion"] in ("ok", "failed") and r.result["status"] == "finished"
+    assert r.episode["from_stage"] == "motion" and r.episode["method"] == "oracle"

@@ -10,6 +10,7 @@ its deadline is killed (SIGKILL) and reported as timed out.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import signal
 import time
 from dataclasses import dataclass
@@ -108,13 +109,11 @@ class LocalBackend:
         return done
 
     def close(self, interrupt: bool = False) -> None:
-        """Stop every running attempt: SIGINT first (the episode closes its file as
-        interrupted), SIGKILL after 10 s."""
+        """Stop every running attempt (none are left after a normal run): SIGINT first (the
+        episode closes its file as interrupted), SIGKILL after 10 s."""
         for r in self._running:
             if r.process.is_alive() and r.process.pid is not None:
                 try:
-                    import os
-
                     os.kill(r.process.pid, signal.SIGINT)
                 except OSError:
                     pass
