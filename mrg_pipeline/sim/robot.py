@@ -72,15 +72,18 @@ FINGER_DRIVE = DriveGains(stiffness=5000.0, damping=100.0, force_limit=FINGER_EF
 #: (``PxShape::setTorsionalPatchRadius`` / ``setMinTorsionalPatchRadius``): the rubber pads of
 #: the real gripper deform into a patch, while two rigid shapes touch at single points that
 #: resist no twist about the contact normal — a cup whose tapered wall met each flat pad at one
-#: point turned freely about the closing axis and fell out when tilted.
-PAD_PATCH_RADIUS = 0.008
+#: point turned freely about the closing axis and fell out when tilted. 10 mm: half the pads'
+#: 20 mm width, the patch a compliant pad makes on a flat-sided handle (8 mm let a mug held by
+#: its loop handle turn 13° in the hand as it was carried).
+PAD_PATCH_RADIUS = 0.010
 #: Squeeze of each pad on a held body with the coupled gripper (N), under the drive's limit.
 GRIP_FORCE = 18.0
 #: Centring gain of the coupled gripper (see :meth:`Robot.set_gripper_target`).
 COUPLING = 0.5
 
 #: Friction (static, dynamic) and restitution of the finger pads, and of the other robot links.
-FINGER_MATERIAL: tuple[float, float, float] = (1.0, 1.0, 0.0)
+#: The pads are rubber: 1.3 (rubber on dry ceramic, metal or plastic measures about 1–1.5).
+FINGER_MATERIAL: tuple[float, float, float] = (1.3, 1.3, 0.0)
 LINK_MATERIAL: tuple[float, float, float] = (0.5, 0.5, 0.0)
 
 #: A collision "ignore" bit and id used only to keep the two fingers from colliding with each

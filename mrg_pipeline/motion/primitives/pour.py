@@ -85,7 +85,7 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT]) - lead * w
     over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, POUR_ANGLE, "tilt", 2.0,
-                          held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw)
+                          held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw, linear_first=True)
     phase = grasp_phase(inputs, g, lift)
     if body_grasp(inputs):
         pre = g.p - PRE_GRASP * g.r[:, 2] + BODY_PRE_GRASP_RISE * UP

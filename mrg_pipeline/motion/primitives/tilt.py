@@ -41,11 +41,13 @@ def held_hull(inputs: PrimitiveInputs) -> np.ndarray | None:
 def tilt_sequence(inputs: PrimitiveInputs, g: Grasp, body_point: np.ndarray, target: np.ndarray,
                    w: np.ndarray, angle: float, name: str, dwell_s: float,
                    hull: np.ndarray | None = None, min_z: float = -np.inf,
-                   yaw: np.ndarray | None = None) -> list[Waypoint]:
+                   yaw: np.ndarray | None = None, linear_first: bool = False) -> list[Waypoint]:
     """Turn the held body's up axis toward ``w`` by ``angle`` in three steps, keeping
     ``body_point`` at ``target`` — raised at a step where a ``hull`` point (rest) would come
     below ``min_z`` (a tilting cup's bottom swings down into the target); hold. ``yaw`` (a
-    rotation about world z, default none) turns the body before the tilt: ``Q = Rot(u, a) · yaw``."""
+    rotation about world z, default none) turns the body before the tilt: ``Q = Rot(u, a) · yaw``.
+    ``linear_first``: the first step too along a straight tool path (a joint move to it swung a
+    mug into the cup it poured into)."""
     u = np.cross(UP, w)
     steps = [angle * k / 3 for k in (1, 2, 3)]
     y = np.eye(3) if yaw is None else np.asarray(yaw, float)
@@ -63,7 +65,7 @@ def tilt_sequence(inputs: PrimitiveInputs, g: Grasp, body_point: np.ndarray, tar
         t[2] += max(0.0, WRIST_CLEARANCE - wrist_z)
         last = k == len(steps) - 1
         out.append(Waypoint(name if last else f"{name}_{round(math.degrees(a))}", carry(g, q, body_point, t),
-                            dwell_s=dwell_s if last else 0.0, linear=k > 0))
+                            dwell_s=dwell_s if last else 0.0, linear=k > 0 or linear_first))
     return out
 
 
