@@ -101,6 +101,7 @@ BENCH_CASES = {
     "no methods": (lambda t, s: ["--suite", str(s)], "--suite needs --methods"),
     "bad from-stage": (lambda t, s: ["--from-archive", str(t), "--from-stage", "capture"], "--from-stage 'capture'"),
     "missing archive": (lambda t, s: ["--from-archive", str(t / "none"), "--from-stage", "mrg"], "no such folder"),
+    "out inside archive": (lambda t, s: ["--from-archive", str(t), "--from-stage", "mrg"], "is inside the archive"),
     "both": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--from-archive", str(t)], "either --suite"),
     "bad timeout": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--timeout", "0"], "--timeout"),
     "no ray head": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--ray", "127.0.0.1:1"], "no Ray head answers"),

@@ -144,9 +144,10 @@ def _body(argv: Sequence[str] | None) -> int:
         if not args.from_archive.is_dir():
             raise UsageError(f"--from-archive {args.from_archive}: no such folder")
         out = args.out or Path(__file__).resolve().parents[2] / "episodes" / "runs" / f"bench-from-{args.from_stage}"
+        if out.resolve() == args.from_archive.resolve() or args.from_archive.resolve() in out.resolve().parents:
+            raise UsageError(f"--out {out}: is inside the archive (its new files would be re-run next time); "
+                             "choose a folder outside it")
         _check_out(out)
-        if out.resolve() == args.from_archive.resolve():
-            raise UsageError(f"--out {out}: is the archive itself; choose another folder")
         parents, problems = _archive_parents(args.from_archive, args.from_stage, methods)
         job_list = J.archive_jobs(parents, methods, args.from_stage, out, args.variant, args.checkpoint)
         names = [j.name for j in job_list]
