@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -125,9 +126,12 @@ def _from_episode(args: argparse.Namespace) -> int:
     from mrg_pipeline.record.reader import EpisodeReader
 
     old = args.from_episode
-    name = restaged_name(old, args.from_stage, method or EpisodeReader(old).episode.get("method", "")) + ".mcap"
-    if args.out is None:
-        out = old.with_name(name)
+    recorded = EpisodeReader(old).episode  # RecordingError: missing, not MCAP, not an episode
+    name = restaged_name(old, args.from_stage, method or recorded.get("method", "")) + ".mcap"
+    if args.out is None:  # beside mrg-run's own recordings of that scene
+        scene = recorded.get("scene", "")
+        folder = scene if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", scene) else "rerun"
+        out = Path(__file__).resolve().parents[2] / "episodes" / "runs" / folder / name
     elif args.out.suffix == ".mcap":
         out = args.out
     elif args.out.suffix:
