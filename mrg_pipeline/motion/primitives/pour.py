@@ -96,5 +96,5 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
         Waypoint("transport", over, linear=bool(rim_pinch(inputs) or loop_handle(inputs))),
         *tilt,
         *untilt(tilt),
-        Waypoint("upright", over),
+        Waypoint("upright", over, linear=bool(rim_pinch(inputs) or loop_handle(inputs))),
     ]
