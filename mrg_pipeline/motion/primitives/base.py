@@ -251,11 +251,12 @@ RIM_PINCH_LEAN = math.radians(12.0)
 
 
 def rim_pinch(inputs: PrimitiveInputs) -> bool:
-    """Whether a held container is poured from a top-down pinch of its wall at the rim: one too
-    wide to close the hand across whose grasp region is its wall (a bowl) or a short side loop
-    handle seen with a horizontal axis (a pot's: a pinch of the loop pivots the pot about the
-    closing axis, where only the pads' torsional friction resists)."""
-    if inputs.relation is not Relation.POUR or inputs.held_center is None or inputs.held_opening_radius <= 0:
+    """Whether a held container is poured (or dumped) from a top-down pinch of its wall at the
+    rim: one too wide to close the hand across whose grasp region is its wall (a bowl, a plate's
+    rim) or a handle seen with a horizontal axis (a pot's short side loop, a pan's long handle:
+    a pinch of either pivots the body about the closing axis, where only the pads' torsional
+    friction resists; a 0.44 kg pan's centre 12 cm from its handle grasp turned it out)."""
+    if inputs.relation not in (Relation.POUR, Relation.DUMP) or inputs.held_center is None or inputs.held_opening_radius <= 0:
         return False
     if body_grasp(inputs):
         return False
@@ -318,11 +319,16 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
         d = rim_pinch_direction(inputs)
         c = np.asarray(inputs.held_center, float)
         p = np.array([c[0], c[1], 0.0]) + (inputs.held_opening_radius - RIM_HALF_WALL) * d
-        p[2] = max(inputs.held_height - min(RIM_PINCH_DEPTH, 0.5 * inputs.held_height), MIN_GRASP_Z)
+        rim = inputs.held_height
+        if inputs.relation is Relation.DUMP and inputs.grasp_part == "grasp":
+            # a pan's handle rises above its rim (the body's top seen is the handle's end):
+            # the rim is taken no higher than the handle's middle seen
+            rim = min(rim, float(g[2]))
+        p[2] = max(rim - min(RIM_PINCH_DEPTH, 0.5 * rim), MIN_GRASP_Z)
         x = d if d @ natural >= 0 else -d
         z = -UP
         r = np.column_stack([x, np.cross(z, x), z])
-        if inputs.grasp_part == "wrap-grasp":  # no handle: a bowl's curved wall
+        if inputs.grasp_part == "wrap-grasp" or inputs.relation is Relation.DUMP:  # a bowl's, plate's or pan's curved wall
             r = rot(np.cross(UP, d), RIM_PINCH_LEAN) @ r
         return _vary(r, p, variant)
     if loop_handle(inputs):

@@ -15,9 +15,14 @@ from mrg_pipeline.motion.primitives.base import (
     grasp_frame,
     grasp_phase,
     lift_height,
+    rim_opening_center,
+    rim_pinch,
+    rim_pinch_direction,
     target_directions,
+    yaw_to,
 )
-from mrg_pipeline.motion.primitives.tilt import tilt_sequence, untilt
+from mrg_pipeline.motion.primitives.pour import RIM_PINCH_ACTIONS
+from mrg_pipeline.motion.primitives.tilt import held_hull, tilt_sequence, untilt
 
 DUMP_ANGLE = math.radians(120.0)
 #: Height of the held contents centre over the target's top while flipped (m).
@@ -31,11 +36,26 @@ def dump(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     the wrist's reach with a 10 cm handle offset.)"""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
-    f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
+    target = np.array([e[0], e[1], inputs.target_height + DUMP_HEIGHT])
+    if rim_pinch(inputs):
+        # pinched at the rim (base.rim_pinch), flipped over the far side, turned about z on
+        # the way so that side faces the chosen direction; carried along straight paths
+        w = target_directions(e)[RIM_PINCH_ACTIONS[variant.action % 4]]
+        f0 = rim_opening_center(inputs)
+        yaw = yaw_to(-rim_pinch_direction(inputs), w)
+        over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
+        flip = tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5, held_hull(inputs),
+                             inputs.target_height + 0.01, yaw=yaw, linear_first=True)
+        return grasp_phase(inputs, g, lift) + [
+            Waypoint("transport", over, linear=True),
+            *flip,
+            *untilt(flip),
+            Waypoint("upright", over),
+        ]
+    f0 = functional_point(inputs)
     w = target_directions(e)[variant.action % 4]
     over = carry(g, np.eye(3), f0, np.array([e[0], e[1], f0[2] + lift]))
-    target = np.array([e[0], e[1], inputs.target_height + DUMP_HEIGHT])
     flip = tilt_sequence(inputs, g, f0, target, w, DUMP_ANGLE, "flip", 1.5)
     # back through the flip's own waypoints: a joint move straight back upright passed the
     # arm under the table
