@@ -267,7 +267,8 @@ def rim_pinch(inputs: PrimitiveInputs) -> bool:
 def rim_pinch_direction(inputs: PrimitiveInputs) -> np.ndarray:
     """Horizontal unit direction from the held container's centre to the rim point pinched: the
     side toward the arm's base (the hand stays near it), turned a quarter away from a handle
-    (the grasp region's side, and the opposite one where a pot's second handle is)."""
+    (the grasp region's side, and the opposite one where a pot's second handle is); for a dump
+    (a pan's single handle) an eighth."""
     c = np.asarray(inputs.held_center, float)
     toward_base = unit(-horizontal(c), np.array([-1.0, 0.0, 0.0]))
     if inputs.grasp_part != "grasp":
@@ -276,7 +277,12 @@ def rim_pinch_direction(inputs: PrimitiveInputs) -> np.ndarray:
     if np.linalg.norm(hd) < 0.01:
         return toward_base
     d = unit(np.cross(UP, unit(hd)))
-    return d if d @ toward_base >= 0 else -d
+    d = d if d @ toward_base >= 0 else -d
+    if inputs.relation is Relation.DUMP:
+        # a pan's one long handle: pinched halfway toward it, nearer the centre of mass (the
+        # handle's weight draws it from the pan's axis toward the handle)
+        d = unit(d + unit(hd))
+    return d
 
 
 def loop_handle(inputs: PrimitiveInputs) -> bool:
