@@ -31,7 +31,6 @@ KNOWN_FAILURES = {
     "scoop": "the head sweeps the bowl's empty middle (the beads lie to one side) and its tip jams into the far wall (physics unstable at 16 s)",
     "cut": "the blade stops on the rigid apple's top (72% of its height, 20% needed) and the press pushes the knife out of the grasp (70 mm drift: dropped)",
     "wipe": "the stroke pushes only 25% of the crumbs off the surface (50% needed)",
-    "dump": "the pan (0.44 kg, centre 12 cm from the handle grasp) turns about the closing axis and drops before the flip",
 }
 
 
