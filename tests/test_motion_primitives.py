@@ -227,14 +227,55 @@ def test_scoop_dips_to_the_floor_and_wipe_presses_the_surface() -> None:
         q = m[:3, :3] @ g.r.T  # the held body's rotation from rest
         f = m[:3, 3] + q @ (f0 - g.p)
         if rel is Relation.SCOOP:
-            # the head's lowest point (rest: f0_z below the head point; tip ahead of it along
-            # the handle) reaches the floor; the head point itself stays above it
+            # the head's lowest point (pitched past the dish's rim slope: its tip's rim, at rest
+            # DISH_LIP_RATIO × f0_z high and ahead of the head point along the handle) reaches
+            # the floor; the head point itself stays above it
+            from mrg_pipeline.motion.primitives.scoop import DISH_LIP_RATIO
             tip = inputs.functional_tip or inputs.functional_half_length or 0.025
             dh = np.asarray(inputs.functional_offset) / np.linalg.norm(inputs.functional_offset)
-            tip_rest = f0 + tip * np.array([dh[0], dh[1], 0.0]) - np.array([0.0, 0.0, f0[2]])
+            tip_rest = f0 + tip * np.array([dh[0], dh[1], 0.0]) + np.array([0.0, 0.0, (DISH_LIP_RATIO - 1.0) * f0[2]])
             low = (m[:3, 3] + q @ (tip_rest - g.p))[2]
             assert inputs.floor_height - 0.005 <= low <= inputs.floor_height + 0.005
             assert f[2] > inputs.floor_height
         else:
             assert inputs.floor_height - 0.005 <= f[2] <= inputs.floor_height + 0.011
         assert wp.contact
+
+
+def test_scoop_dish_lowest_point_model() -> None:
+    from mrg_pipeline.motion.primitives.scoop import _below_tip
+
+    h, ell = 0.014, 0.03
+    assert _below_tip(0.0, h, ell) == pytest.approx(h)  # level: the bottom, the bowl's depth below the rim
+    assert _below_tip(math.atan(2 * h / ell) + 0.01, h, ell) == pytest.approx(0.0)  # past the rim's slope: the rim
+    mid = _below_tip(math.radians(30.0), h, ell)
+    assert 0.0 < mid < h
+    assert _below_tip(math.radians(30.0), 0.0, ell) == 0.0  # a flat head: its tip's edge
+
+
+def test_scoop_pushes_the_tip_toward_the_contents_along_the_floor() -> None:
+    import dataclasses
+
+    base = CASES[Relation.SCOOP]
+    cp = (OBJECT[0] - 0.03, OBJECT[1] - 0.01, 0.012)  # beads settled toward the base
+    inputs = dataclasses.replace(base, contents_point=cp)
+    g = grasp_frame(inputs)
+    wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+    assert wps["dip"].contact and wps["push"].contact and wps["push"].linear
+    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+    tip = inputs.functional_tip or inputs.functional_half_length or 0.025
+    dh = np.asarray(inputs.functional_offset) / np.linalg.norm(inputs.functional_offset)
+    from mrg_pipeline.motion.primitives.scoop import DISH_LIP_RATIO
+
+    tip_rest = f0 + tip * np.array([dh[0], dh[1], 0.0]) + np.array([0.0, 0.0, (DISH_LIP_RATIO - 1.0) * f0[2]])
+
+    def tip_at(name: str) -> np.ndarray:
+        m = wps[name].tool_pose.matrix()
+        return m[:3, 3] + (m[:3, :3] @ g.r.T) @ (tip_rest - g.p)
+
+    start, end = tip_at("dip"), tip_at("push")
+    toward = np.asarray(cp[:2]) - np.asarray(OBJECT)
+    toward /= np.linalg.norm(toward)
+    assert (end[:2] - start[:2]) @ toward > 0.01  # pushed toward the contents' side
+    assert np.linalg.norm(end[:2] - np.asarray(cp[:2])) < 0.012  # ends at the contents
+    assert abs(start[2] - end[2]) < 1e-6 and abs(end[2] - inputs.floor_height) < 0.003  # along the floor

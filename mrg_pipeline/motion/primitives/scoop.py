@@ -15,9 +15,19 @@ The motion, from what the affordance stage observed
 ``contents_point`` (the centroid of the seen contents) gives where the beads lie; the head is
 turned so that its tip points from the opening's centre toward them (or up to ±40° off that,
 ``variant.action``), pitched tip-down, dipped behind them to just above the floor, pushed
-along the floor until the tip is :data:`PUSH_PAST` beyond their centroid, levelled about its
-tip to the flattest pitch whose handle still clears the rim on the far side (raising the tip
-so the head's bottom stays above the floor), lifted straight out, levelled, and held 1 s.
+along the floor until the tip is :data:`PUSH_PAST` beyond their centroid, then :data:`RIDE`
+further rising at :data:`RIDE_SLOPE` (up the floor's rounded edge), levelled about its tip to
+the flattest pitch at which the tool still clears the rim and a conservative wall (raising the
+tip so the head's bottom stays above the floor), lifted straight out, levelled, and held 1 s.
+The pitch and the run-up are the flattest and longest for which sample points of the head and
+handle stay inside the opening (the head's front half) or inside the cone from the floor's
+edge to the rim (the rest), or above the rim.
+
+Status (measured on relation-scoop and the 12 scoop scenes of paper.yaml): the motion runs
+without jamming, but the beads are pushed into a heap at the wall and flow round the head's
+sides instead of over its rim, so no bead stays on it yet; the wall's profile below the rim
+is not observed, so the tip cannot follow it under the heap. Deep pots hide their contents
+(``contents_point`` is None and the observed floor is their far wall's lowest seen point).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -66,10 +76,15 @@ DISH_MIN_Z = 0.006
 DISH_LIP_RATIO = 1.5
 #: Height of the head's lowest point over the observed floor while pushing (m).
 PUSH_CLEARANCE = 0.0005
-#: How far the tip is pushed beyond the contents' centroid (m), and how far behind it it
-#: starts (m; at most 0.6 of the opening's radius from the centre).
-PUSH_PAST = 0.010
+#: How far the tip is pushed along the floor beyond the contents' centroid (m), and how far
+#: behind it it starts (m; within the floor, :data:`FLOOR_RADIUS`).
+PUSH_PAST = 0.0
 PUSH_FROM = 0.045
+#: Then on, how far it goes rising toward the wall, and at what slope (m, rad): pushed
+#: straight into the floor's rounded edge (PUSH_PAST 4–10 mm with the stiff grasp of 10 mm
+#: pad patches) the tip jams the beads against the wall and the solver kicks the bowl away.
+RIDE = 0.008
+RIDE_SLOPE = math.radians(40.0)
 #: The handle's underside below the line through the tip along the tool, and its clearance
 #: over the rim (m).
 HANDLE_DROP = 0.008
@@ -189,6 +204,10 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             theta_lv = th
             break
     z_lv = z_at(theta_lv, LEVEL_RAISE)
+    # the last RIDE of the push rises at RIDE_SLOPE: the tip follows the floor's rounded edge
+    # up the wall instead of driving into it (the beads are pinned there)
+    ride = end + RIDE * d
+    z_ride = z_in + RIDE * math.tan(RIDE_SLOPE)
     theta_mid = 0.5 * (theta_in + theta_lv)
     z_mid = floor + PUSH_CLEARANCE + 0.5 * LEVEL_RAISE + _below_tip(theta_mid, h, ell)
     above = rim + 0.03 + _below_tip(theta_in, h, ell)
@@ -198,8 +217,9 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         Waypoint("over", pose(start, above, theta_in)),
         Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
         Waypoint("push", pose(end, z_in, theta_in), linear=True, contact=True),
-        Waypoint("tuck", pose(end + 0.002 * d, z_mid, theta_mid), linear=True, contact=True),
-        Waypoint("level", pose(end + 0.002 * d, z_lv, theta_lv), linear=True, contact=True),
+        Waypoint("ride", pose(ride, z_ride, theta_in), linear=True, contact=True),
+        Waypoint("tuck", pose(ride, max(z_ride, z_mid), theta_mid), linear=True, contact=True),
+        Waypoint("level", pose(ride, max(z_ride, z_lv), theta_lv), linear=True, contact=True),
         Waypoint("scoop_up", pose(end, max(z_lv, rim + 0.03 + _below_tip(theta_lv, h, ell)), theta_lv), linear=True),
         Waypoint("scoop_lift", pose(end, out_z, 0.0), dwell_s=1.0),
     ]
