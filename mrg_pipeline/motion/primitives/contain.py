@@ -35,6 +35,12 @@ CONTAIN_LYING_FIT = 0.8
 CONTAIN_PITCHES = (math.radians(90.0), math.radians(60.0), math.radians(35.0))
 #: Items up to this many opening radii in half length that are held by a handle lean in.
 CONTAIN_LEAN_FIT = 1.3
+#: A food up to this many opening radii in half length is let go lying over the opening (a
+#: banana 1.05 radii long let go lying over a mug stayed on its rim).
+CONTAIN_FOOD_LYING_FIT = 1.0
+#: After the retreat the arm waits this long (s) for the item to come to rest in the container
+#: (a carrot let go upright in a cup still slid along its wall 1 s later).
+SETTLE_WAIT_S = 1.5
 
 
 def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -52,8 +58,9 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     it will be over the target (turned in the carry's joint move, its lower end swept through
     the container and knocked it over). The pitches: upright (90°), steep (60°), leaning (35°).
     ``variant.action`` picks the alternative: the preferred way first (lying if it fits or,
-    for a food, up to :data:`CONTAIN_LEAN_FIT` opening radii long; leaning for a handle-held
-    utensil up to that long; upright beyond), then the others in turn."""
+    for a food, up to :data:`CONTAIN_FOOD_LYING_FIT` opening radii long; leaning for a
+    handle-held utensil up to :data:`CONTAIN_LEAN_FIT`; upright beyond), then the others in
+    turn. After the retreat the arm waits :data:`SETTLE_WAIT_S` for the item to come to rest."""
     g = grasp_frame(inputs, variant)
     rim = inputs.rim_height
     lift = max(MIN_LIFT, rim + CLEARANCE)
@@ -65,14 +72,15 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     lying_fits = not (hl > 0 and r_open > 0 and hl > CONTAIN_LYING_FIT * r_open)
     n_modes = 2 * len(CONTAIN_PITCHES) + 1
     # the preferred way first (measured on paper.yaml): lying if it fits, and a food up to
-    # CONTAIN_LEAN_FIT opening radii long (let go just over the opening it falls in); a utensil
-    # held by its handle up to that long leans in (lying it meets the rim and knocks the
-    # container over, upright it topples outward); anything longer stands upright
+    # CONTAIN_FOOD_LYING_FIT opening radii long (let go just over the opening it falls in); a
+    # utensil held by its handle up to CONTAIN_LEAN_FIT leans in (lying it meets the rim and
+    # knocks the container over, upright it topples outward); anything longer stands upright
     rho = hl / r_open if hl > 0 and r_open > 0 else 0.0
     lean = 2 * (len(CONTAIN_PITCHES) - 1)
-    if lying_fits or (rho <= CONTAIN_LEAN_FIT and inputs.grasp_part == "body"):
+    food = inputs.grasp_part == "body"
+    if lying_fits or (food and rho <= CONTAIN_FOOD_LYING_FIT):
         first = n_modes - 1
-    elif rho <= CONTAIN_LEAN_FIT:
+    elif rho <= CONTAIN_LEAN_FIT and not food:
         first = lean
     else:
         first = 0
@@ -109,7 +117,8 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
             Waypoint("transport", up),
             Waypoint("lower", down, linear=True),
             Waypoint("release", down, "open", dwell_s=CLOSE_DWELL_S),
-            Waypoint("retreat", pose_of(q @ g.r, np.asarray(down.p) + PRE_GRASP * UP), linear=True),
+            Waypoint("retreat", pose_of(q @ g.r, np.asarray(down.p) + PRE_GRASP * UP), linear=True,
+                     dwell_s=SETTLE_WAIT_S),
         ]
     bottom = inputs.floor_height + 0.01
     if r_open < 0.07:
@@ -120,5 +129,5 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
         Waypoint("transport", carry(g, eye, gp, over)),
         Waypoint("lower", carry(g, eye, gp, low), linear=True),
         Waypoint("release", carry(g, eye, gp, low), "open", dwell_s=CLOSE_DWELL_S),
-        Waypoint("retreat", carry(g, eye, gp, low + PRE_GRASP * UP), linear=True),
+        Waypoint("retreat", carry(g, eye, gp, low + PRE_GRASP * UP), linear=True, dwell_s=SETTLE_WAIT_S),
     ]
