@@ -199,22 +199,25 @@ def test_held_and_target() -> None:
 
 
 def test_cut_edge_down_and_pressed_deep_enough() -> None:
+    from mrg_pipeline.motion.primitives.cut import HAND_CLEARANCE, hand_lowest, near_blade_grasp
+
     inputs = CASES[Relation.CUT]
-    g = grasp_frame(inputs)
+    g = grasp_frame(near_blade_grasp(inputs))  # the handle is held near the blade
     wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
     m = wps["press"].tool_pose.matrix()
     to_world = m[:3, :3] @ g.r.T  # the knife's rotation from rest
     edge_dir = np.array([0.0, -1.0, 0.0])  # across the handle, toward the blade centre's side
-    # edge faces down, pitched tip-down by 30° in the blade's (now vertical) plane
-    assert (to_world @ edge_dir)[2] == pytest.approx(-math.cos(math.radians(30.0)))
-    assert abs((to_world @ np.array([0.0, 0.0, 1.0]))[2]) < 1e-9  # blade normal horizontal
-    tip = to_world @ np.array([1.0, 0.0, 0.0])
-    assert tip[2] == pytest.approx(-math.sin(math.radians(30.0)))
+    assert (to_world @ edge_dir)[2] < -0.5  # the edge faces down (leaned, pitched tip-down)
     edge0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset) + inputs.functional_half_width * edge_dir
     edge = m[:3, 3] + to_world @ (edge0 - g.p)
     assert edge[2] <= 0.2 * inputs.target_height
     assert np.allclose(edge[:2], OBJECT, atol=1e-9)
+    assert hand_lowest(wps["press"].tool_pose) >= HAND_CLEARANCE - 1e-9  # the hand clears the table
     assert wps["press"].contact and wps["press"].linear
+    # the press runs down the blade's own plane
+    start = wps["align"].tool_pose.matrix()[:3, 3]
+    normal = to_world @ np.array([0.0, 0.0, 1.0])
+    assert abs((m[:3, 3] - start) @ normal) < 1e-9 and (m[:3, 3] - start)[2] < 0
 
 
 def test_scoop_dips_to_the_floor_and_wipe_presses_the_surface() -> None:

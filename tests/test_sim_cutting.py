@@ -39,7 +39,7 @@ def _world(knife_pose: Pose, apple_gravity: bool = True, ground: bool = True):
     knife = build_object(scene, knife_m, knife_pose, "knife")
     knife.body.set_kinematic(True)  # driven along a set path, as a stiff arm would
     knife.body.set_kinematic_target(knife.entity.pose)
-    model = cutting.CuttingModel.for_objects([knife, apple])
+    model = cutting.CuttingModel.for_objects([knife, apple], DT)
     assert model is not None and len(model.pairs) == 1
     return scene, knife, apple, model
 
@@ -94,7 +94,9 @@ def test_blade_passes_into_the_apple_without_pushing_it() -> None:
     speed = 0.1
     _drive(scene, knife, model, (speed, 0.0, 0.0), int(dist / speed / DT))
     assert model.state.engaged_steps > 50  # the blade really was inside the apple
-    assert model.state.max_force_n < 0.01  # moving lengthwise, not edge-first: none (bar jitter)
+    # moving lengthwise, not edge-first: no cut resistance (only the faces' hold against the
+    # apple's jitter across the blade)
+    assert model.state.max_force_n < 0.05 * cutting.cut_resistance(apple.model)
     assert np.linalg.norm(np.array(apple.entity.pose.p) - start) < 0.002
 
 
@@ -126,7 +128,7 @@ def test_resistance_opposes_the_edge_and_is_zero_outside() -> None:
     scene, knife, apple, model = _world(_edge_over_apple(knife_m, apple_m, 0.02))
     for _ in range(300):
         scene.step()
-    speed = 0.05
+    speed = 0.08
     forces: list = []
     _drive(scene, knife, model, (0.0, 0.0, -speed), int(0.05 / speed / DT), forces)  # 5 cm down
     assert all(f is None for f in forces[: int(0.015 / speed / DT)])  # edge above the apple: zero
@@ -134,14 +136,15 @@ def test_resistance_opposes_the_edge_and_is_zero_outside() -> None:
     assert len(inside) > 100
     r = cutting.cut_resistance(apple.model)
     for f, _ in inside:
-        assert f[0] == pytest.approx(0.0, abs=1e-6) and f[1] == pytest.approx(0.0, abs=1e-6)
+        assert np.hypot(f[0], f[1]) < 0.05 * r  # against the blade's (vertical) motion; the faces'
+        # hold across the blade only damps the apple's jitter
         assert 0.0 < f[2] <= r * (1 + 1e-6)  # up, against the edge moving down
-    assert inside[-1][0][2] == pytest.approx(r, rel=1e-5)  # 5 cm/s ≥ V_REF: the full resistance
+    assert inside[-1][0][2] == pytest.approx(r, rel=1e-5)  # 8 cm/s ≥ V_REF: the full resistance
     # the edge moving back up, out of the cut, meets none (from the step after it turned: a
     # kinematic body's velocity is its last step's)
     back: list = []
     _drive(scene, knife, model, (0.0, 0.0, speed), 100, back)
-    assert all(f is None for f in back[1:])
+    assert all(f is None or abs(f[0][2]) < 1e-3 for f in back[1:])  # no vertical (cut) force
 
 
 def test_the_food_gets_the_opposite_force() -> None:

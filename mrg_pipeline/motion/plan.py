@@ -22,7 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrg_pipeline.motion.ik import IKResult, IKSolver
+from mrg_pipeline.motion.ik import IKResult, IKSolver, build_planning_model
 from mrg_pipeline.motion.primitives import GraspVariant, PrimitiveInputs, Waypoint, grasp_variants, waypoints
 from mrg_pipeline.motion.trajectory import (
     CARTESIAN_STEP_M,
@@ -228,7 +228,8 @@ def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float,
             knots = np.array([q, r.q])
             kind = "joint"
         planned.append(_planned(wp, r, True))
-        segments.append(PathSegment(wp.name, knots, wp.dwell_s, GRIPPER_TARGETS[wp.gripper], kind))
+        opening = wp.opening if wp.gripper == "open" and wp.opening is not None else GRIPPER_TARGETS[wp.gripper]
+        segments.append(PathSegment(wp.name, knots, wp.dwell_s, opening, kind))
         q, prev_pose = r.q, wp.tool_pose
     return _Attempt(tuple(planned), tuple(segments), "")
 
@@ -260,9 +261,13 @@ def plan(
     """Plan ``inputs.relation``'s primitive from arm configuration ``start_q`` (never raises for
     an unreachable task; see the module docstring)."""
     t0 = time.perf_counter()
-    solver = IKSolver() if solver is None else solver
     q0 = tuple(float(v) for v in start_q)
     tried = tuple(grasp_variants(inputs) if variants is None else variants)
+    if solver is None:  # fingers at the primitive's widest opening (Waypoint.opening)
+        openings = [w.opening if w.opening is not None else GRIPPER_MAX_OPENING
+                    for w in waypoints(inputs, tried[0]) if w.gripper == "open"]
+        widest = max(openings, default=GRIPPER_MAX_OPENING)
+        solver = IKSolver() if widest >= GRIPPER_MAX_OPENING else IKSolver(model=build_planning_model(gripper_opening_m=widest))
     best: tuple[int, _Attempt, GraspVariant] | None = None
     memo = _MemoSolver(solver)
     for k, variant in enumerate(tried):

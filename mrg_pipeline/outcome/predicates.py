@@ -8,8 +8,9 @@ point p (world) is in an object's frame as ``T⁻¹ p`` with T the object's reco
   its head's interior, or the box of its ``scoop`` part grown 3 mm sideways and 12 mm up.
 * **pour** / **dump** ``fraction_in_target``: of the beads that started in the subject, the
   share inside the object's interior (grown 3 mm, a bead radius) at the last sample.
-* **cut** ``blade_depth_fraction``: the lowest point of the subject's ``cut`` part that came
-  inside the object's footprint box, over all samples, as a fraction of the object's height
+* **cut** ``blade_depth_fraction``: the lowest point of the subject's ``cut`` part (its
+  vertices and points every 3 mm along its mesh edges) that came inside the object's
+  footprint box, over all samples, as a fraction of the object's height
   (0 = the table, 1 = its top; 1 when the blade never came over it); ``object_motion_m``: the
   object's horizontal displacement from the first to the last sample.
 * **contain** ``centre_inside``: 1 when the object's centre (its frame origin lifted by half
@@ -80,6 +81,28 @@ def _inside_interior(obj: SceneObject, pose: Pose, points: np.ndarray, margin: f
     return obj.model.interior.contains(local) | obj.model.interior.contains(lowered)
 
 
+#: Largest spacing of the blade points the cut predicate measures, along the blade's mesh edges (m).
+BLADE_POINT_SPACING = 0.003
+
+
+def _blade_points(obj: SceneObject) -> np.ndarray:
+    """The vertices of ``obj``'s ``cut`` parts and points at most :data:`BLADE_POINT_SPACING`
+    apart along their mesh edges (object frame): a straight edge is one mesh edge between two
+    vertices, and a food under its middle must count as under the blade."""
+    pts = []
+    for p in obj.model.parts:
+        if p.affordance != "cut":
+            continue
+        v = np.asarray(p.vertices, dtype=float)
+        t = np.asarray(p.triangles, dtype=int)
+        pts.append(v)
+        for a, b in np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0):
+            n = int(np.ceil(np.linalg.norm(v[b] - v[a]) / BLADE_POINT_SPACING))
+            if n > 1:
+                pts.append(v[a] + np.linspace(0.0, 1.0, n + 1)[1:-1, None] * (v[b] - v[a]))
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+
 def beads_on_head(subject: SceneObject, pose: Pose, beads: np.ndarray) -> int:
     if len(beads) == 0:
         return 0
@@ -108,8 +131,7 @@ def measure(relation: Relation, task: Triplet, objects: Sequence[SceneObject], t
         return {"fraction_in_target": float(inside.mean())}
     if relation is Relation.CUT:
         lo, hi = _footprint_box(obj)
-        blade = _part_box(subject, "cut")
-        blade_v = np.concatenate([p.vertices for p in subject.model.parts if p.affordance == "cut"]) if blade else np.zeros((0, 3))
+        blade_v = _blade_points(subject)
         lowest = np.inf
         for s in trace.samples:
             world = blade_v @ s.object_poses[subject.name].matrix()[:3, :3].T + s.object_poses[subject.name].matrix()[:3, 3]

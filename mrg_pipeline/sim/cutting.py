@@ -18,24 +18,37 @@ Cutting is therefore modelled explicitly, in two parts:
    points every :data:`SAMPLE_SPACING_M` along its mesh edges, in the tool's object frame).
    With ``T_k``, ``T_f`` the knife's and the food's poses, a point is *in the food* when
    ``T_f⁻¹ T_k b_i`` satisfies every half-space ``n_j · x + d_j ≤ 0`` of the food's convex
-   collision hull (the hull PhysX cooked and simulates). Let ``I`` be the points in the food, ``p`` their centroid (world), ``ê`` the
-   blade's edge direction in the world (``R_k`` times :data:`EDGE_LOCAL`: the library draws
-   blades edge toward −y of the object frame, see ``tools._blade_tool``), and
+   collision hull (the hull PhysX cooked and simulates). Let ``I`` be the points in the food,
+   ``ê`` the blade's edge direction in the world (``R_k`` times :data:`EDGE_LOCAL`: the library
+   draws blades edge toward −y of the object frame, see ``tools._blade_tool``), ``p`` the
+   centroid of the points of ``I`` on the blade's edge (:func:`edge_samples`: the edge inside
+   the food, where the cut's resistance acts; applied at the centroid of all of ``I``, a
+   leaned blade's push rolled a carrot, and at the most advanced points, a pitched blade's
+   push rolled a tomato), and
    ``v = (v_k + ω_k × (p − c_k)) − (v_f + ω_f × (p − c_f))`` the blade's velocity relative to
    the food at ``p`` (``c`` the centres of mass). The edge moves into the food at
    ``v_e = v · ê``. When ``I`` is not empty and ``v_e > 0`` the force
 
-       ``F = −R · min(1, v_e / V_REF) · ê``
+       ``F = −R · min(1, v_e / V_REF) · u / |u|``,   ``u = v_k + ω_k × (p − c_k)``
 
-   acts on the knife at ``p`` and ``−F`` on the food at ``p`` (Newton's third law, so the food
-   is pushed — down into the table, or sideways when the blade is off its middle — and the
-   grasp must hold the reaction). ``R`` is the food's cut resistance
-   (:data:`CUT_RESISTANCE_N`, a property of its category), ``V_REF`` regularises the
-   force's onset at zero speed (an explicit force proportional to a velocity is stable while
-   ``R / V_REF · dt / m ≪ 1`` for the lighter body, m ≈ 0.1 kg, dt = 2 ms). Outside the food,
-   or when the edge stands still or moves out of the food, the force is zero. Not modelled:
-   sideways drag on the blade's faces and slicing (a lengthwise draw) — the press is straight
-   along the edge direction.
+   (opposing the blade's own motion, as a cutting force opposes a tool's feed; its direction
+   is the blade's velocity rather than ``v`` so that a light food, which the force itself
+   moves, cannot feed back into it: an explicit force along ``v`` shook a 40 g carrot, since
+   ``R / V_REF · dt / m`` ≫ 1 for it) acts on the knife at ``p`` and ``−F`` on the food at
+   ``p`` (Newton's third law, so the food is pushed — down into the table, or sideways when
+   the blade is off its middle — and the grasp must hold the reaction). ``R`` is the food's
+   cut resistance (:data:`CUT_RESISTANCE_N`, a property of its category); ``V_REF``
+   regularises the force's onset at zero speed (on the knife, held by the arm's stiff
+   drives, it acts as a damping ``R / V_REF`` below ``V_REF`` only). Outside the food, or
+   when the edge stands still or moves out of the food, this force is zero.
+
+3. **Faces** (same call): a blade inside a food holds it across the blade's plane (normal
+   ``n̂ = R_k`` :data:`FACE_NORMAL_LOCAL`), as the cut's walls do: a force
+   ``−clip(FACE_HOLD · m_f / dt · (v · n̂), ±R) n̂`` is added to ``F`` (the food's mass
+   ``m_f``; ``FACE_HOLD`` ≤ 1 takes at most that share of the relative velocity across the
+   blade out in one step, so the explicit force is stable). Without it a light round food
+   rolled about the embedded blade under the edge's push. Not modelled: the faces' friction
+   along the plane, and slicing (a lengthwise draw only tilts ``u`` once ``v_e > 0``).
 
 The forces are applied with ``add_force_at_point`` (PhysX clears them after each step);
 nothing is welded, teleported or made kinematic.
@@ -62,10 +75,17 @@ FOOD_BIT = 1 << 2
 _ALL = 0xFFFFFFFF
 #: The blade's edge direction in its object frame (the library's convention).
 EDGE_LOCAL = np.array([0.0, -1.0, 0.0])
+#: The blade plane's normal in its object frame (blades lie flat in the library).
+FACE_NORMAL_LOCAL = np.array([0.0, 0.0, 1.0])
+#: Share of the food's velocity across the blade plane (relative to the blade) that the
+#: blade's faces take out per step (≤ 1 keeps the explicit force stable).
+FACE_HOLD = 0.5
+#: Points within this of the most advanced one along the edge direction make the edge (m).
+EDGE_BAND_M = 0.002
 #: Spacing of the blade's sample points along its mesh edges (m).
 SAMPLE_SPACING_M = 0.003
 #: Edge speed into the food at which the resistance reaches its full value (m/s).
-V_REF = 0.02
+V_REF = 0.05
 #: A collision shape belongs to the blade when all its points lie within the blade part's
 #: box grown by this (m).
 _BOX_TOL = 1e-4
@@ -141,6 +161,19 @@ def blade_samples(model: ObjectModel, spacing: float = SAMPLE_SPACING_M) -> np.n
     return np.unique(np.round(np.concatenate(pts), 6), axis=0)
 
 
+def edge_samples(samples: np.ndarray, bin_m: float = SAMPLE_SPACING_M) -> np.ndarray:
+    """Which blade samples (object frame) lie on its edge: in slices ``bin_m`` long along the
+    blade's length (object x), those within :data:`EDGE_BAND_M` of the slice's most advanced
+    point along :data:`EDGE_LOCAL`."""
+    lead = samples @ EDGE_LOCAL
+    key = np.floor(samples[:, 0] / bin_m).astype(int)
+    out = np.zeros(len(samples), dtype=bool)
+    for k in np.unique(key):
+        m = key == k
+        out[m] = lead[m] >= lead[m].max() - EDGE_BAND_M
+    return out
+
+
 def hull_points(body: sapien.physx.PhysxRigidDynamicComponent) -> list[np.ndarray]:
     """Per convex-mesh collision shape of ``body``, its vertices as PhysX cooked them (at most
     255), in the body's frame."""
@@ -174,6 +207,7 @@ class CutPair:
     blade_body: sapien.physx.PhysxRigidDynamicComponent
     food_body: sapien.physx.PhysxRigidDynamicComponent
     samples: np.ndarray  # (N, 3) blade points, blade object frame
+    edge: np.ndarray  # (N,) bool: the sample lies on the blade's edge (edge_samples)
     halfspaces: list[np.ndarray]
     box: tuple[np.ndarray, np.ndarray]  # the food hull's box (food frame), a cheap first test
     resistance_n: float
@@ -207,14 +241,15 @@ def _point_velocity(body: sapien.physx.PhysxRigidDynamicComponent, point: np.nda
 class CuttingModel:
     """Applies the resistance of every food to every blade (module docstring)."""
 
-    def __init__(self, pairs: Sequence[CutPair]):
+    def __init__(self, pairs: Sequence[CutPair], dt: float):
         self.pairs = list(pairs)
+        self.dt = float(dt)
         self.state = CutState()
 
     @classmethod
-    def for_objects(cls, objects: Sequence) -> "CuttingModel | None":
-        """The model for a world's :class:`~mrg_pipeline.sim.objects.BuiltObject` list, or
-        ``None`` when it holds no blade or no food."""
+    def for_objects(cls, objects: Sequence, dt: float) -> "CuttingModel | None":
+        """The model for a world's :class:`~mrg_pipeline.sim.objects.BuiltObject` list and
+        physics timestep ``dt`` (s), or ``None`` when it holds no blade or no food."""
         blades = [o for o in objects if len(blade_vertices(o.model))]
         foods = [o for o in objects if is_food(o.model)]
         if not blades or not foods:
@@ -228,9 +263,9 @@ class CuttingModel:
                     continue
                 hs = hull_halfspaces(hulls)
                 pts = np.concatenate(hulls)
-                pairs.append(CutPair(b.body, f.body, samples, hs, (pts.min(axis=0), pts.max(axis=0)),
+                pairs.append(CutPair(b.body, f.body, samples, edge_samples(samples), hs, (pts.min(axis=0), pts.max(axis=0)),
                                      cut_resistance(f.model), f"{b.name}->{f.name}"))
-        return cls(pairs)
+        return cls(pairs, dt)
 
     def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
         """(force on the blade, point) in the world for ``pair`` now, or ``None`` (zero)."""
@@ -249,13 +284,26 @@ class CuttingModel:
             return None
         self.state.engaged_steps += 1
         self.state.max_depth_m = max(self.state.max_depth_m, float(hi[2] - local[ins, 2].min()))
-        p = world[ins].mean(axis=0)
         e = tb[:3, :3] @ EDGE_LOCAL
-        v = _point_velocity(pair.blade_body, p) - _point_velocity(pair.food_body, p)
+        on_edge = ins[pair.edge[ins]]
+        if len(on_edge):
+            p = world[on_edge].mean(axis=0)  # the edge, where the cut's resistance acts
+        else:  # the blade entered spine or face first
+            lead = world[ins] @ e
+            p = world[ins][lead >= lead.max() - EDGE_BAND_M].mean(axis=0)
+        u = _point_velocity(pair.blade_body, p)
+        v = u - _point_velocity(pair.food_body, p)
         ve = float(v @ e)
-        if ve <= 0.0:
+        f = np.zeros(3)
+        if ve > 0.0:
+            f = -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9)
+        # the blade's faces hold the food across the blade's plane (normal n)
+        n = tb[:3, :3] @ FACE_NORMAL_LOCAL
+        vn = float(v @ n)
+        face = FACE_HOLD * float(pair.food_body.mass) / self.dt * vn
+        f = f - float(np.clip(face, -pair.resistance_n, pair.resistance_n)) * n
+        if not f.any():
             return None
-        f = -pair.resistance_n * min(1.0, ve / V_REF) * e
         return f, p
 
     def apply(self) -> None:

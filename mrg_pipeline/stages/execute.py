@@ -86,7 +86,7 @@ def execute(
     ref: np.ndarray | None = None
     drift = 0.0
     failure, message = "", ""
-    cutter = CuttingModel.for_objects(world.objects)  # blades cut foods (sim.cutting)
+    cutter = CuttingModel.for_objects(world.objects, dt)  # blades cut foods (sim.cutting)
     for k in range(1, n_steps + 1):
         t = min((k - 1) * dt, traj.duration_s)
         q = np.array([np.interp(t, traj.times_s, traj.positions[:, j]) for j in range(traj.positions.shape[1])])

@@ -153,6 +153,9 @@ class Waypoint:
 
     ``linear``: reach it along a straight tool path from the previous waypoint.
     ``contact``: the held tool is designed to touch the target here.
+    ``opening``: for ``gripper="open"``, open only this far (m; ``None``: fully), e.g. around
+    a thin handle, so the fingers clear the table and neighbours (the planner then plans the
+    whole motion with the fingers at the largest such opening).
     """
 
     name: str
@@ -161,6 +164,7 @@ class Waypoint:
     dwell_s: float = 0.0
     linear: bool = False
     contact: bool = False
+    opening: float | None = None
 
 
 @dataclass(frozen=True)

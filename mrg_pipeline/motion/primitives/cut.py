@@ -19,16 +19,20 @@ from the side (the approach is the blade plane's normal). The held-body rotation
 
 The edge point ``edge₀ = functional point + functional_half_width · ê₀`` (the edge under the
 blade's centre) is carried to ``(e_x, e_y, CUT_DEPTH_FRACTION · h)`` at the end of the
-press; the press is a straight line along ``ê`` (within the blade's own plane, as a knife is
-pushed through food) starting where the edge is :data:`ABOVE` over the target's top, and the
-withdrawal goes back along it. Transport carries the knife, already turned, to
+press; the press is a straight line down the blade's own plane (its steepest descent
+within it) from where the edge is :data:`ABOVE` over the target's top, as a knife is pushed
+through food (pressed straight down, a leaned blade's faces would shove the food sideways);
+the withdrawal goes back along it. Transport carries the knife, already turned, to
 :data:`TRANSPORT_ABOVE` over that start. The blade passes into foods (they are cuttable:
 :mod:`mrg_pipeline.sim.cutting`); the handle and the hand must stay clear of the food, which
 the pitch's raise of the handle and the lean provide.
 
-Actions (``variant.action``, :data:`CUT_STYLES`): (lean, pitch, azimuth offset) in degrees —
-the planner takes the first that is reachable, so the gentlest style that keeps the hand off
-the table is used (a tall cleaver blade needs no pitch; a short knife blade needs the pitch).
+The pitch is the smallest of :data:`PITCHES_DEG` that keeps the hand (:data:`HAND_BOXES`,
+the gripper's own geometry) :data:`HAND_CLEARANCE` above the table at the end of the press: a
+tall cleaver blade needs none (its straight edge then stays level, tip off the table), a short
+knife blade needs 15–30° (its edge curves up to the tip, which keeps the tip off the table).
+Actions (``variant.action``, :data:`CUT_STYLES`): (lean, azimuth offset) in degrees, the
+planner taking the first that is reachable.
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ from mrg_pipeline.motion.primitives.base import (
     rot,
     unit,
 )
+from mrg_pipeline.types import Pose
 
 #: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
 CUT_DEPTH_FRACTION = 0.1
@@ -61,12 +66,28 @@ DEFAULT_BLADE_HALF_WIDTH = 0.015
 ABOVE = 0.02
 #: Height of the edge over the target's top at the end of the transport (m).
 TRANSPORT_ABOVE = 0.06
-#: (lean λ, tip-down pitch γ, approach azimuth offset δ) of each action, degrees.
-CUT_STYLES: tuple[tuple[float, float, float], ...] = ((30.0, 0.0, 0.0), (30.0, 15.0, 0.0), (30.0, 30.0, 0.0))
+#: (lean λ, approach azimuth offset δ) of each action, degrees.
+CUT_STYLES: tuple[tuple[float, float], ...] = ((30.0, 0.0), (30.0, 30.0), (30.0, -30.0))
+#: Tip-down pitches tried, smallest first (degrees): the first that keeps the hand
+#: :data:`HAND_CLEARANCE` above the table at the end of the press is used.
+PITCHES_DEG: tuple[float, ...] = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+HAND_CLEARANCE = 0.02
+#: The Gen3 Lite hand as boxes in the tool frame (m): (x range, y range, z range) of the
+#: gripper base (two boxes) and of the fingers closed on a handle (the planning model's
+#: geoms, robot_description / motion.model).
+HAND_BOXES: tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, float]], ...] = (
+    ((-0.065, 0.065), (-0.025, 0.025), (-0.10, -0.06)),
+    ((-0.04, 0.04), (-0.04, 0.04), (-0.14, -0.10)),
+    ((-0.03, 0.03), (-0.01, 0.01), (-0.06, 0.01)),
+)
 #: Largest move of the handle grasp toward the blade (m) and the distance it keeps from the
 #: blade's heel (m: the fingers are 2 cm wide along the handle).
 GRASP_SHIFT_MAX = 0.025
 HEEL_CLEARANCE = 0.02
+#: Opening of the gripper around a handle before it closes (m): knife and cleaver handles are
+#: 17–25 mm wide, so 45 mm leaves ≥ 10 mm each side; fully open (96 mm), a finger tilted for a
+#: far grasp dips into the table, and a wide finger lands on the food or a neighbour.
+PRE_GRASP_OPENING = 0.038
 #: Hold at the end of the press (s).
 PRESS_DWELL_S = 0.5
 
@@ -97,6 +118,16 @@ def cut_rotation(inputs: PrimitiveInputs, lean: float, pitch: float, azimuth_off
     q = tip @ roll @ yaw
     edge = q @ ed  # the in-plane direction of the edge after the rotation
     return q, unit(edge)
+
+
+def hand_lowest(tool: Pose) -> float:
+    """Height of the hand's lowest point (:data:`HAND_BOXES`) with the tool frame at ``tool``."""
+    m = tool.matrix()
+    low = np.inf
+    for xs, ys, zs in HAND_BOXES:
+        corners = np.array([[x, y, z] for x in xs for y in ys for z in zs])
+        low = min(low, float((corners @ m[:3, :3].T + m[:3, 3])[:, 2].min()))
+    return low
 
 
 def near_blade_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
@@ -132,15 +163,20 @@ def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list
     f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
     hw = inputs.functional_half_width if inputs.functional_half_width > 0 else DEFAULT_BLADE_HALF_WIDTH
-    lean, pitch, dpsi = (math.radians(a) for a in CUT_STYLES[variant.action % len(CUT_STYLES)])
-    q, edge_dir = cut_rotation(inputs, lean, pitch, dpsi)
+    lean, dpsi = (math.radians(a) for a in CUT_STYLES[variant.action % len(CUT_STYLES)])
     edge0 = f0 + hw * edge_rest_direction(inputs)
     h = inputs.target_height
     press = np.array([e[0], e[1], CUT_DEPTH_FRACTION * h])
-    down = -edge_dir[2]  # > 0: the edge faces down
-    start = press - ((1.0 - CUT_DEPTH_FRACTION) * h + ABOVE) / down * edge_dir
+    for pitch_deg in PITCHES_DEG:
+        q, _ = cut_rotation(inputs, lean, math.radians(pitch_deg), dpsi)
+        if hand_lowest(carry(g, q, edge0, press)) >= HAND_CLEARANCE:
+            break
+    n = q @ UP  # the blade plane's normal (the blade lies flat at rest)
+    down = unit(-UP + n[2] * n)  # the steepest way down within the blade's plane
+    start = press - ((1.0 - CUT_DEPTH_FRACTION) * h + ABOVE) / float(-down[2]) * down
     high = start + (TRANSPORT_ABOVE - ABOVE) * UP
-    return grasp_phase(inputs, g, lift) + [
+    approach = [replace(w, opening=PRE_GRASP_OPENING) if w.gripper == "open" else w for w in grasp_phase(inputs, g, lift)]
+    return approach + [
         Waypoint("transport", carry(g, q, edge0, high)),
         Waypoint("align", carry(g, q, edge0, start), linear=True),
         Waypoint("press", carry(g, q, edge0, press), dwell_s=PRESS_DWELL_S, linear=True, contact=True),
