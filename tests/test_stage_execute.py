@@ -28,7 +28,7 @@ def _oracle_episode(scene_name: str, out: Path):
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES = {
-    "scoop": "the head sweeps the bowl's empty middle (the beads lie to one side) and its tip jams into the far wall (physics unstable at 16 s)",
+    "scoop": "the head is pushed into the beads against the wall and levelled, but they heap at the wall and flow round its sides: no bead stays on it",
     "cut": "the blade stops on the rigid apple's top (72% of its height, 20% needed) and the press pushes the knife out of the grasp (70 mm drift: dropped)",
     "wipe": "the stroke pushes only 25% of the crumbs off the surface (50% needed)",
 }

@@ -21,7 +21,8 @@ the flattest pitch at which the tool still clears the rim and a conservative wal
 tip so the head's bottom stays above the floor), lifted straight out, levelled, and held 1 s.
 The pitch and the run-up are the flattest and longest for which sample points of the head and
 handle stay inside the opening (the head's front half) or inside the cone from the floor's
-edge to the rim (the rest), or above the rim.
+edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
+pot's wall), or above the rim.
 
 Status (measured on relation-scoop and the 12 scoop scenes of paper.yaml): the motion runs
 without jamming, but the beads are pushed into a heap at the wall and flow round the head's
@@ -159,10 +160,15 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
 
     floor_r = max(float(np.linalg.norm(cp - c)), FLOOR_RADIUS * R)  # the beads lie on the floor
 
+    wall = {"cone": True}
+
     def wall_r(z: float) -> float:
         """A conservative radius of the target's inner wall at height z: the cone from the
         floor's edge (``floor_r``) to the rim (a bowl's or wok's wall bulges outside it, a pot's
-        stands outside it)."""
+        stands outside it); or, where no motion keeps inside that, the cylinder under the rim
+        (a pot's wall)."""
+        if not wall["cone"]:
+            return R - RIM_CLEARANCE
         f = min(max((z - floor) / max(rim - floor, 1e-3), 0.0), 1.0)
         return floor_r + (R - RIM_CLEARANCE - floor_r) * f
 
@@ -188,12 +194,17 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     z_at = lambda theta, raise_=0.0: floor + PUSH_CLEARANCE + raise_ + _below_tip(theta, h, ell)  # noqa: E731
     # the flattest pitch from push_pitch up, and the longest run-up, at which the tool clears
     # the rim both at the start and at the end of the push
-    theta_in, start = push_pitch, cp - PUSH_FROM * d
-    for th in np.arange(push_pitch, math.radians(80.0), math.radians(4.0)):
-        runs = [k for k in (PUSH_FROM, 0.035, 0.025, 0.015)
-                if np.linalg.norm(cp - k * d - c) <= floor_r and clears(cp - k * d, z_at(th), th)]
-        if runs and clears(end, z_at(th), th):
-            theta_in, start = float(th), cp - runs[0] * d
+    # (none clears either wall model: the push pitch, from PUSH_FROM behind the contents)
+    theta_in, start, found = push_pitch, cp - PUSH_FROM * d, False
+    for cone in (True, False):
+        wall["cone"] = cone
+        for th in np.arange(push_pitch, math.radians(80.0), math.radians(4.0)):
+            runs = [k for k in (PUSH_FROM, 0.035, 0.025, 0.015)
+                    if np.linalg.norm(cp - k * d - c) <= floor_r and clears(cp - k * d, z_at(th), th)]
+            if runs and clears(end, z_at(th), th):
+                theta_in, start, found = float(th), cp - runs[0] * d, True
+                break
+        if found:
             break
     z_in = z_at(theta_in)
     # level about the tip, as flat as the far rim lets the tool go
