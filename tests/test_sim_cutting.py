@@ -144,7 +144,7 @@ def test_resistance_opposes_the_edge_and_is_zero_outside() -> None:
     # kinematic body's velocity is its last step's)
     back: list = []
     _drive(scene, knife, model, (0.0, 0.0, speed), 100, back)
-    assert all(f is None or abs(f[0][2]) < 1e-3 for f in back[1:])  # no vertical (cut) force
+    assert all(f is None for f in back[1:])
 
 
 def test_the_food_gets_the_opposite_force() -> None:

@@ -42,12 +42,13 @@ Cutting is therefore modelled explicitly, in two parts:
    drives, it acts as a damping ``R / V_REF`` below ``V_REF`` only). Outside the food, or
    when the edge stands still or moves out of the food, this force is zero.
 
-3. **Faces** (same call): a blade inside a food holds it across the blade's plane (normal
-   ``n̂ = R_k`` :data:`FACE_NORMAL_LOCAL`), as the cut's walls do: a force
-   ``−clip(FACE_HOLD · m_f / dt · (v · n̂), ±R) n̂`` is added to ``F`` (the food's mass
-   ``m_f``; ``FACE_HOLD`` ≤ 1 takes at most that share of the relative velocity across the
-   blade out in one step, so the explicit force is stable). Without it a light round food
-   rolled about the embedded blade under the edge's push. Not modelled: the faces' friction
+3. **Faces** (same call): while the edge cuts (``v_e > 0``) the blade holds the food across
+   the blade's plane (normal ``n̂ = R_k`` :data:`FACE_NORMAL_LOCAL`), as the cut's walls do:
+   ``−clip(FACE_HOLD · m_f / dt · (v · n̂), ±FACE_LIMIT · R) n̂`` is added to ``F`` (the
+   food's mass ``m_f``; ``FACE_HOLD`` ≤ 1 takes at most that share of the relative velocity
+   across the blade out in one step, so the explicit force is stable). Without it a light
+   round food rolled about the embedded blade under the edge's push; held while the blade
+   came back out too, a tomato was flung off the table. Not modelled: the faces' friction
    along the plane, and slicing (a lengthwise draw only tilts ``u`` once ``v_e > 0``).
 
 The forces are applied with ``add_force_at_point`` (PhysX clears them after each step);
@@ -80,6 +81,8 @@ FACE_NORMAL_LOCAL = np.array([0.0, 0.0, 1.0])
 #: Share of the food's velocity across the blade plane (relative to the blade) that the
 #: blade's faces take out per step (≤ 1 keeps the explicit force stable).
 FACE_HOLD = 0.5
+#: The faces' hold is at most this share of the food's cut resistance.
+FACE_LIMIT = 0.5
 #: Points within this of the most advanced one along the edge direction make the edge (m).
 EDGE_BAND_M = 0.002
 #: Spacing of the blade's sample points along its mesh edges (m).
@@ -294,17 +297,14 @@ class CuttingModel:
         u = _point_velocity(pair.blade_body, p)
         v = u - _point_velocity(pair.food_body, p)
         ve = float(v @ e)
-        f = np.zeros(3)
-        if ve > 0.0:
-            f = -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9)
-        # the blade's faces hold the food across the blade's plane (normal n)
-        n = tb[:3, :3] @ FACE_NORMAL_LOCAL
-        vn = float(v @ n)
-        face = FACE_HOLD * float(pair.food_body.mass) / self.dt * vn
-        f = f - float(np.clip(face, -pair.resistance_n, pair.resistance_n)) * n
-        if not f.any():
+        if ve <= 0.0:
             return None
-        return f, p
+        f = -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9)
+        # while it cuts, the blade's faces hold the food across the blade's plane (normal n)
+        n = tb[:3, :3] @ FACE_NORMAL_LOCAL
+        face = FACE_HOLD * float(pair.food_body.mass) / self.dt * float(v @ n)
+        limit = FACE_LIMIT * pair.resistance_n
+        return f - float(np.clip(face, -limit, limit)) * n, p
 
     def apply(self) -> None:
         """Add this step's forces to the bodies (call before every physics step)."""
