@@ -24,11 +24,12 @@ handle stay inside the opening (the head's front half) or inside the cone from t
 edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
 pot's wall), or above the rim.
 
-Status (measured on relation-scoop and the 12 scoop scenes of paper.yaml): the motion runs
-without jamming, but the beads are pushed into a heap at the wall and flow round the head's
-sides instead of over its rim, so no bead stays on it yet; the wall's profile below the rim
-is not observed, so the tip cannot follow it under the heap. Deep pots hide their contents
-(``contents_point`` is None and the observed floor is their far wall's lowest seen point).
+Status (measured on relation-scoop and the 12 scoop scenes of paper.yaml, 1/12: intra-01's
+deep spoon in a pot keeps 2 beads): in bowls, pans and woks the beads are pushed into a heap
+at the wall and flow round the head's sides instead of over its rim; the wall's profile below
+the rim is not observed, so the tip cannot follow it under the heap, and pushed further into
+the floor's edge it jams (physics unstable). Deep pots hide their contents (``contents_point``
+is None and the observed floor is their far wall's lowest seen point, 10 mm too high).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
