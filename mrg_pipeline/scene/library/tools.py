@@ -450,17 +450,31 @@ def _brush(p: Mapping[str, Any], split: str) -> ObjectModel:
     return assemble("brush", "tool", p, parts, cols, solids, p["friction"], None, split=split)
 
 
+#: The pinched ridge of a folded cloth: width across it and height above the pad (m).
+CLOTH_RIDGE_WIDTH = 0.024
+CLOTH_RIDGE_HEIGHT = 0.018
+
+
 def _cloth(p: Mapping[str, Any], split: str) -> ObjectModel:
+    """A dish cloth folded into a pad, as a person folds one to wipe a plate: ``length`` ×
+    ``width`` (6–7 × 5–6 cm seen: a 25–30 cm cloth folded four times) × ``thickness`` (the
+    folded layers, 1.4–2.4 cm), wiping with its underside, with the cloth bunched up into a
+    ridge along the middle of its top to be pinched (:data:`CLOTH_RIDGE_WIDTH` wide,
+    :data:`CLOTH_RIDGE_HEIGHT` high, 0.8 × the length long): held over its centre, the pad
+    does not turn in the hand. (A 13 × 10 cm pad, the cloth folded only twice, wiped a plate's
+    13 cm floor badly: its straight leading edge spans a chord of the curved wall, so where its
+    ends meet the wall its middle rides several mm above it and crumbs slip under; a 5–7 cm
+    pad's chord error is a third of that.)"""
     ln, wd, t = p["length"], p["width"], p["thickness"]
     mat = MATERIALS[p["material"]]
-    fl = 0.45 * ln
+    rw, rh, rl = CLOTH_RIDGE_WIDTH, CLOTH_RIDGE_HEIGHT, 0.8 * ln
     body = M.superellipsoid((ln / 2, wd / 2, t / 2), 10.0, 10, 40, (0, 0, t / 2))
-    fold = M.superellipsoid((fl / 2, 0.49 * wd, 0.3 * t), 10.0, 10, 40, (ln / 2 - fl / 2 - 0.002, 0, t + 0.28 * t))
+    fold = M.superellipsoid((rl / 2, rw / 2, rh / 2 + 0.001), 6.0, 10, 40, (0, 0, t + rh / 2 - 0.001))
     sh = p["shade"]
     parts = (part("surface", "wipe", body, rgba(p["color"], sh), mat),
              part("fold", "grasp", fold, rgba(p["color"], sh * 0.88, 0.05), mat))
     cols = [Collision.box((0, 0, t / 2), (ln / 2, wd / 2, t / 2), mat.density),
-            Collision.box((ln / 2 - fl / 2 - 0.002, 0, t + 0.28 * t), (fl / 2, 0.49 * wd, 0.3 * t), mat.density)]
+            Collision.box((0, 0, t + rh / 2 - 0.001), (rl / 2, rw / 2, rh / 2), mat.density)]
     return assemble("cloth", "tool", p, parts, cols, (Solid(body, mat.density), Solid(fold, mat.density)),
                     p["friction"], None, split=split)
 
@@ -537,8 +551,8 @@ TOOL_SPECS: tuple[tuple[str, bool, tuple[Param, ...], Builder], ...] = (
         C("color", seen=_VESSEL_COLORS_SEEN, intra=_VESSEL_COLORS_INTRA),
     ) + _common(False), _bowl),
     ("cloth", False, (
-        F("length", seen=(0.12, 0.14), intra=[(0.1, 0.119), (0.141, 0.155)]),
-        F("width", seen=(0.09, 0.11), intra=[(0.08, 0.089), (0.111, 0.12)]),
+        F("length", seen=(0.06, 0.07), intra=[(0.055, 0.059), (0.071, 0.076)]),
+        F("width", seen=(0.05, 0.06), intra=[(0.046, 0.049), (0.061, 0.065)]),
         F("thickness", seen=(0.014, 0.018), intra=(0.019, 0.024)),
         C("material", seen=("cotton",), intra=("microfiber", "linen")),
         C("color", seen=("white", "blue", "red"), intra=("yellow", "green", "purple", "orange")),
