@@ -35,8 +35,8 @@ WIPE_GAP = 0.0
 #: plate's wall the tool's corners drag the plate along.
 WIPE_GAP_RIM = 0.0015
 #: Strokes of a round, evenly spread over all directions from the target's middle, and rounds
-#: (each turned by half the spacing from the one before: the strokes of 8 directions of a
-#: 5–6 cm wide pad leave gaps between them near the wall).
+#: (each turned by half the spacing from the one before). One round: a second one, through the
+#: directions between, had strokes out of the arm's reach on relation-wipe.
 STROKES = 8
 ROUNDS = 1
 #: The flat floor of a plate or pan spans about this fraction of its opening radius.
