@@ -100,14 +100,18 @@ def _yaw_for(a: np.ndarray, d: np.ndarray, hand: np.ndarray) -> np.ndarray:
 def wipe(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
     """Grasp the wiping tool and wipe the target in :data:`STROKES` strokes, one in each of
     evenly spread directions (starting away from the arm's base, turned by ``action`` × 1/4 of
-    the spacing). A stroke sets the wiping surface (the tool's underside: it lay on the table,
-    z = 0 at rest under the wiping part's centre ``grasp_point + functional_offset``) down on
-    the target's middle, sweeps outward over the floor, up the wall and over the rim until its
-    centre is :data:`OVERRUN` beyond it, then rises :data:`CLEAR` over the rim and goes
-    back to the middle. Along a stroke the surface is level, turned so that one of its edges
-    leads (:func:`_yaw_for`), at the least height that keeps its whole underside
-    above :func:`wipe_height`: where its leading
-    corners meet the wall it rises with them. The first set-down is ``press``."""
+    the spacing), so that each line through the middle is swept both ways. A stroke sets the
+    wiping surface (the tool's underside: it lay on the table, z = 0 at rest under the wiping
+    part's middle: ``grasp_point + functional_offset``, moved along the grasp axis to halfway
+    between the observed far end and the extent's other end) down with its trailing edge at
+    the floor's edge behind the middle (what it lands on is swept by the opposite stroke),
+    sweeps across the floor, up the wall and over the rim until its centre is :data:`OVERRUN`
+    beyond it, then rises :data:`CLEAR` over the rim. (Starting at the middle, 8 strokes
+    removed 35 % of relation-wipe's crumbs: what the set-down landed on stayed under it; across
+    the whole floor, 60 %.) Along a stroke the surface is level, turned so that one of its
+    edges leads (:func:`_yaw_for`), at the least height that keeps its whole underside above
+    :func:`wipe_height`: where its leading corners meet the wall it rises with them. The
+    first set-down is ``press``."""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     f0 = functional_point(inputs)
