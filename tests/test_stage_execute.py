@@ -29,7 +29,6 @@ def _oracle_episode(scene_name: str, out: Path):
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES = {
     "scoop": "the head is pushed into the beads against the wall and levelled, but they heap at the wall and flow round its sides: no bead stays on it",
-    "cut": "the blade stops on the rigid apple's top (72% of its height, 20% needed) and the press pushes the knife out of the grasp (70 mm drift: dropped)",
 }
 
 
