@@ -33,7 +33,7 @@ WIPE_GAP = 0.0
 #: ... and this far above the modelled wall at the rim (m), the gap growing with the wall's
 #: rise: the wall's height is modelled less exactly than the floor's, and pressed into a
 #: plate's wall the tool's corners drag the plate along.
-WIPE_GAP_RIM = 0.0015
+WIPE_GAP_RIM = 0.0015  # 1 mm: the same 60 % off relation-wipe, but the cloth slipped 30 mm in the hand
 #: Strokes of a round, evenly spread over all directions from the target's middle, and rounds
 #: (each turned by half the spacing from the one before). One round: a second one, through the
 #: directions between, had strokes out of the arm's reach on relation-wipe.
