@@ -36,7 +36,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   part's half width across the grasp axis; the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
-  horizontal extent, for held containers); the functional part's half length along the grasp
+  horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
+  :func:`opening_without_spout`); the functional part's half length along the grasp
   axis (horizontal).
 * **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
   that are not the target's (its mask's holes: what lies in it) whose depth lifts to a point
@@ -239,6 +240,48 @@ def _ridge_point(pts: np.ndarray) -> np.ndarray:
     return ridge[int(np.argmin(((ridge[:, :2] - m) ** 2).sum(axis=1)))]
 
 
+#: Top band of a held container's ``pour`` points fitted by its opening's circle (m), the
+#: fit's inlier tolerance (m), and the fraction of ``pour`` points beyond the circle (by more
+#: than :data:`SPOUT_MARGIN`) that marks a spout.
+OPENING_BAND = 0.012
+OPENING_TOL = 0.003
+SPOUT_MARGIN = 0.008
+SPOUT_FRACTION = 0.15
+
+
+def opening_without_spout(rim: np.ndarray, top: float) -> tuple[np.ndarray, float] | None:
+    """A teapot's ``pour`` region is its opening's rim *and* its spout: the centre and radius of
+    the opening alone, or ``None`` when no spout is seen. The rim's points within
+    :data:`OPENING_BAND` of the top are fitted by a circle (RANSAC over 3-point circles, fixed
+    seed, then least squares on its inliers); the region has a spout if at least
+    :data:`SPOUT_FRACTION` of all its points lie beyond that circle."""
+    band = rim[rim[:, 2] >= top - OPENING_BAND][:, :2]
+    if len(band) < 10:
+        return None
+    rng = np.random.default_rng(0)
+    best_n, best = 0, None
+    for _ in range(300):
+        q = band[rng.choice(len(band), 3, replace=False)]
+        a = np.c_[2 * q, np.ones(3)]
+        if abs(np.linalg.det(a)) < 1e-12:
+            continue
+        s = np.linalg.solve(a, (q ** 2).sum(axis=1))
+        r2 = s[2] + s[:2] @ s[:2]
+        if not 0 < r2 < 0.15 ** 2:
+            continue
+        n = int((np.abs(np.linalg.norm(band - s[:2], axis=1) - np.sqrt(r2)) < OPENING_TOL).sum())
+        if n > best_n:
+            best_n, best = n, (s[:2], float(np.sqrt(r2)))
+    if best is None:
+        return None
+    inl = band[np.abs(np.linalg.norm(band - best[0], axis=1) - best[1]) < OPENING_TOL]
+    s = np.linalg.lstsq(np.c_[2 * inl, np.ones(len(inl))], (inl ** 2).sum(axis=1), rcond=None)[0]
+    centre, radius = s[:2], float(np.sqrt(s[2] + s[:2] @ s[:2]))
+    if float((np.linalg.norm(rim[:, :2] - centre, axis=1) > radius + SPOUT_MARGIN).mean()) < SPOUT_FRACTION:
+        return None
+    return centre, radius
+
+
 #: Fewest hole pixels over a target's opening that count as seen contents.
 CONTENTS_MIN_PIXELS = 20
 
@@ -303,7 +346,12 @@ def affordance_points(
     body_radius = 0.0
     if len(rim):  # a container: its footprint centre is its rim's (a mug's handle is off it)
         held_center = np.array([*(rim[:, :2].min(axis=0) + rim[:, :2].max(axis=0)) / 2, 0.0])
+        spouted = opening_without_spout(rim, float(np.percentile(all_pts[:, 2], 99)))
+        if spouted is not None:  # a teapot: the opening's circle, its spout left out
+            held_center, held_opening = np.array([*spouted[0], 0.0]), spouted[1]
         body = _points(grasped, (grasped.labels > 0) & (grasped.labels != AFFORDANCES.index("grasp")), capture)
+        if spouted is not None:  # nor its spout
+            body = _points(grasped, np.isin(grasped.labels, [AFFORDANCES.index("wrap-grasp"), AFFORDANCES.index("contain")]), capture)
         if len(body):
             body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
     e_region, e_name = _union(target, EFFECT_PART[relation])

@@ -304,9 +304,40 @@ def loop_handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
     return unit(horizontal(np.asarray(inputs.grasp_point, float) - np.asarray(inputs.held_center, float)))
 
 
-#: Fingertips of a loop-handle grasp above the table, as a fraction of the body's height
-#: (a teapot's handle joins its body at 0.3 and 0.8 of its height).
-LOOP_GRASP_TIP = 0.33
+#: Bounds of the lean of a teapot's opening pinch (rad), see :func:`shoulder_lean`.
+SHOULDER_LEAN_RANGE = (math.radians(15.0), math.radians(40.0))
+#: Opening of the fingers around a teapot's opening wall before the pinch (m): the inner
+#: finger then passes through the opening (fully open, 96 mm, it met the far lip).
+SHOULDER_PINCH_OPENING = 0.03
+#: Largest tilt variant about the closing axis applied to a teapot's opening pinch (rad).
+SHOULDER_MAX_TILT = math.radians(25.0)
+
+
+def shoulder_lean(inputs: PrimitiveInputs) -> float:
+    """Lean from vertical of a teapot's shoulder below its opening, from what was seen: the wall
+    falls from the opening (``held_opening_radius`` at ``held_height``) out to the widest body
+    (``held_body_radius``) at about half the height, clamped to :data:`SHOULDER_LEAN_RANGE`
+    (30–34° on paper.yaml's teapots, a few degrees under their wall's slope at the lip)."""
+    lo, hi = SHOULDER_LEAN_RANGE
+    run = inputs.held_body_radius - inputs.held_opening_radius
+    if run <= 0 or inputs.held_height <= 0:
+        return lo
+    return float(np.clip(math.atan2(run, 0.5 * inputs.held_height), lo, hi))
+
+
+def shoulder_pinch_direction(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> np.ndarray:
+    """Horizontal unit direction from a teapot's centre to the point of its opening pinched: a
+    quarter turn from its handle, on the side away from the arm's base (the approach, leaning
+    outward down the shoulder, then points away from the base as the arm reaches out), or with
+    ``variant.flip`` on the side toward it (the fingers are symmetric: for this pinch the flip
+    picks the side instead), turned about the opening's axis by a tilt variant about y."""
+    d = rim_pinch_direction(inputs)
+    d = d if variant.flip else -d
+    if variant.tilt_axis == "y" and variant.tilt_rad:
+        # a tilt about the tool's y (the rim's tangent) would turn the pads off the shoulder's
+        # slope: the pinch point is turned about the opening's axis by that angle instead
+        d = rot(UP, variant.tilt_rad) @ d
+    return d
 
 
 def rim_opening_center(inputs: PrimitiveInputs) -> np.ndarray:
@@ -342,18 +373,26 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
             r = rot(np.cross(UP, d), RIM_PINCH_LEAN) @ r
         return _vary(r, p, variant)
     if loop_handle(inputs):
-        # a teapot's handle held as a hand holds it, from above: the fingers straddle the loop
-        # and close across its width, the pads (35 mm along the approach) lying along its
-        # outer bar, so the body's weight turns it about the closing axis against friction
-        # spread over the pads' length
-        radial = loop_handle_direction(inputs)
-        x = unit(np.cross(UP, radial))
-        if x @ natural < 0:
-            x = -x
-        p = np.array([g[0], g[1], max(LOOP_GRASP_TIP * inputs.held_height + 0.01, MIN_GRASP_Z)])
+        # a teapot: its loop handle held from above closes the fingers along the axis its
+        # weight (centre 9 cm from the handle) turns it about, where only the pads' torsional
+        # friction resists (0.28 N·m of the 0.37–0.42 N·m needed: it dropped). Its opening's
+        # wall is pinched instead, a quarter turn from the handle (rim_pinch_direction), the
+        # fingers closing across the wall: the approach leans outward by the shoulder's slope
+        # so that the pads lie along the shoulder (a vertical pinch would touch only the lip's
+        # edge), the tool frame RIM_PINCH_DEPTH down the shoulder from the lip; the weight then
+        # turns it about an axis across the pads, resisted by their pressure over 35 mm
+        d = shoulder_pinch_direction(inputs, variant)
+        c = np.asarray(inputs.held_center, float)
+        lip = np.array([c[0], c[1], inputs.held_height]) + (inputs.held_opening_radius - RIM_HALF_WALL) * d
+        x = d if d @ natural >= 0 else -d
         z = -UP
-        r = np.column_stack([x, np.cross(z, x), z])
-        return _vary(r, p, variant)
+        r = rot(np.cross(UP, d), -shoulder_lean(inputs)) @ np.column_stack([x, np.cross(z, x), z])
+        p = lip + RIM_PINCH_DEPTH * r[:, 2]
+        p[2] = max(p[2], MIN_GRASP_Z)
+        # a tilt about x (the closing axis) turns the approach along the rim: by 45° the inner
+        # finger, descending along a chord of the 6 cm opening, met its wall
+        tilt = float(np.clip(variant.tilt_rad, -SHOULDER_MAX_TILT, SHOULDER_MAX_TILT)) if variant.tilt_axis == "x" else 0.0
+        return _vary(r, p, GraspVariant(False, tilt, "x", variant.action))
     if body_grasp(inputs):
         # a small container, held as a person holds a cup: a horizontal approach toward its
         # axis, the fingers closing across its body at half its height (the hand clear of

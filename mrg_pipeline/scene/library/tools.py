@@ -181,6 +181,9 @@ def _can(p: Mapping[str, Any], split: str) -> ObjectModel:
 
 
 def _teapot(p: Mapping[str, Any], split: str) -> ObjectModel:
+    """A lidless teapot, 0.5–0.8 L. Wall 3 mm (thin porcelain and enamelled-steel teapots are
+    2–3 mm; 4 mm made these 0.41–0.48 kg, heavier than a real teapot of this size, 0.25–0.40 kg,
+    and near the Gen3 Lite's 0.5 kg payload): 0.35–0.41 kg with the solid handle and spout."""
     r, h = p["diameter"] / 2, p["height"]
     rb, ro = 0.72 * r, p["opening"] * r
     bulge = r - 0.5 * (rb + ro)
@@ -197,7 +200,7 @@ def _teapot(p: Mapping[str, Any], split: str) -> ObjectModel:
     extra = (part("spout", "pour", spout, rgba(col, sh, 0.05), mat), part("handle", "grasp", hm, rgba(col, sh * 0.92), mat))
     cols = tuple(convex(q, min(mat.density, 2700.0)) for q in sweep_pieces(spath, ssec, 3, up=(0, 1, 0), scales=sscale))
     cols += tuple(convex(q, min(mat.density, 2700.0)) for q in hpieces)
-    return _vessel("teapot", p, split, outer, 0.004, 0.006, 0.01, mat, extra_parts=extra, extra_cols=cols,
+    return _vessel("teapot", p, split, outer, 0.003, 0.006, 0.01, mat, extra_parts=extra, extra_cols=cols,
                    extra_solids=(Solid(spout, min(mat.density, 2700.0)), Solid(hm, min(mat.density, 2700.0))), sectors=16, bands=4)
 
 
