@@ -53,4 +53,4 @@ python -m pip install -q -e ".[test]"
 # headless one back alone.
 python -m pip uninstall -y -q opencv-python opencv-python-headless >/dev/null 2>&1 || true
 python -m pip install -q --no-deps "opencv-python-headless>=4.9,<6"
-python -c "import cv2, sapien, mink, rerun, torch; print('install ok: cv2', cv2.__version__, '| sapien', sapien.__version__, '| torch', torch.__version__, '| rerun', rerun.__version__)"
+python -c "import cv2, sapien, mink, ray, rerun, scipy, torch; print('install ok: cv2', cv2.__version__, '| sapien', sapien.__version__, '| torch', torch.__version__, '| rerun', rerun.__version__, '| ray', ray.__version__)"
