@@ -304,6 +304,17 @@ def loop_handle_direction(inputs: PrimitiveInputs) -> np.ndarray:
     return unit(horizontal(np.asarray(inputs.grasp_point, float) - np.asarray(inputs.held_center, float)))
 
 
+#: Fingertips of a loop-handle grasp above the table, as a fraction of the body's height
+#: (a mug's handle joins its body at 0.25 and 0.8 of its height).
+LOOP_GRASP_TIP = 0.33
+#: A loop-handled container whose body was seen at least this much wider than its opening
+#: (m) has a shoulder (a teapot): its opening is pinched (:func:`shoulder_pinch`).
+SHOULDER_MIN_RUN = 0.01
+#: Tool frame down the shoulder from the lip at a teapot's opening pinch (m): the pads cover
+#: 8–43 mm below the lip along it. Sensitive: at 25 mm (0–35 mm) paper-inter-14's 0.39 kg
+#: teapot turned 15° in the hand and slipped 24 mm, at 33 mm paper-inter-02's dropped, at 29 mm
+#: two of them turned and poured a quarter of their beads.
+SHOULDER_PINCH_DEPTH = 0.033
 #: Bounds of the lean of a teapot's opening pinch (rad), see :func:`shoulder_lean`.
 SHOULDER_LEAN_RANGE = (math.radians(15.0), math.radians(40.0))
 #: Opening of the fingers around a teapot's opening wall before the pinch (m): the inner
@@ -311,6 +322,12 @@ SHOULDER_LEAN_RANGE = (math.radians(15.0), math.radians(40.0))
 SHOULDER_PINCH_OPENING = 0.03
 #: Largest tilt variant about the closing axis applied to a teapot's opening pinch (rad).
 SHOULDER_MAX_TILT = math.radians(25.0)
+
+
+def shoulder_pinch(inputs: PrimitiveInputs) -> bool:
+    """Whether a poured container is a teapot to pinch at its opening: held by an upright loop
+    handle (:func:`loop_handle`) with an opening seen narrower than its body (a shoulder)."""
+    return loop_handle(inputs) and inputs.held_body_radius > inputs.held_opening_radius + SHOULDER_MIN_RUN
 
 
 def shoulder_lean(inputs: PrimitiveInputs) -> float:
@@ -372,27 +389,40 @@ def grasp_frame(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant())
         if inputs.grasp_part == "wrap-grasp" or inputs.relation is Relation.DUMP:  # a bowl's, plate's or pan's curved wall
             r = rot(np.cross(UP, d), RIM_PINCH_LEAN) @ r
         return _vary(r, p, variant)
-    if loop_handle(inputs):
+    if shoulder_pinch(inputs):
         # a teapot: its loop handle held from above closes the fingers along the axis its
         # weight (centre 9 cm from the handle) turns it about, where only the pads' torsional
         # friction resists (0.28 N·m of the 0.37–0.42 N·m needed: it dropped). Its opening's
         # wall is pinched instead, a quarter turn from the handle (rim_pinch_direction), the
         # fingers closing across the wall: the approach leans outward by the shoulder's slope
         # so that the pads lie along the shoulder (a vertical pinch would touch only the lip's
-        # edge), the tool frame RIM_PINCH_DEPTH down the shoulder from the lip; the weight then
-        # turns it about an axis across the pads, resisted by their pressure over 35 mm
+        # edge), the tool frame SHOULDER_PINCH_DEPTH down the shoulder from the lip; the weight
+        # then turns it about an axis across the pads, resisted by their pressure along them
         d = shoulder_pinch_direction(inputs, variant)
         c = np.asarray(inputs.held_center, float)
         lip = np.array([c[0], c[1], inputs.held_height]) + (inputs.held_opening_radius - RIM_HALF_WALL) * d
         x = d if d @ natural >= 0 else -d
         z = -UP
         r = rot(np.cross(UP, d), -shoulder_lean(inputs)) @ np.column_stack([x, np.cross(z, x), z])
-        p = lip + RIM_PINCH_DEPTH * r[:, 2]
+        p = lip + SHOULDER_PINCH_DEPTH * r[:, 2]
         p[2] = max(p[2], MIN_GRASP_Z)
         # a tilt about x (the closing axis) turns the approach along the rim: by 45° the inner
         # finger, descending along a chord of the 6 cm opening, met its wall
         tilt = float(np.clip(variant.tilt_rad, -SHOULDER_MAX_TILT, SHOULDER_MAX_TILT)) if variant.tilt_axis == "x" else 0.0
         return _vary(r, p, GraspVariant(False, tilt, "x", variant.action))
+    if loop_handle(inputs):
+        # a wide mug's handle held as a hand holds it, from above: the fingers straddle the loop
+        # and close across its width, the pads (35 mm along the approach) lying along its
+        # outer bar, so the body's weight turns it about the closing axis against friction
+        # spread over the pads' length
+        radial = loop_handle_direction(inputs)
+        x = unit(np.cross(UP, radial))
+        if x @ natural < 0:
+            x = -x
+        p = np.array([g[0], g[1], max(LOOP_GRASP_TIP * inputs.held_height + 0.01, MIN_GRASP_Z)])
+        z = -UP
+        r = np.column_stack([x, np.cross(z, x), z])
+        return _vary(r, p, variant)
     if body_grasp(inputs):
         # a small container, held as a person holds a cup: a horizontal approach toward its
         # axis, the fingers closing across its body at half its height (the hand clear of

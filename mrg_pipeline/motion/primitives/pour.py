@@ -21,10 +21,12 @@ from mrg_pipeline.motion.primitives.base import (
     grasp_phase,
     lift_height,
     loop_handle,
+    loop_handle_direction,
     pose_of,
     rim_opening_center,
     rim_pinch,
     rim_pinch_direction,
+    shoulder_pinch,
     shoulder_pinch_direction,
     target_directions,
     yaw_to,
@@ -37,8 +39,6 @@ POUR_ANGLE = math.radians(140.0)
 #: they stayed in the shoulder; 155°, about 150° reached under the load, poured them; at 165°
 #: the wrist, under the upturned teapot, came within 2 mm of the table).
 SHOULDER_POUR_ANGLE = math.radians(155.0)
-#: ... where its body was seen this much wider than its opening (m); else :data:`POUR_ANGLE`.
-SHOULDER_MIN_RUN = 0.01
 #: Height of the pouring lip over the target rim (m).
 POUR_LIP_HEIGHT = 0.05
 #: The lip is held this far short of the target's centre, against the pour direction (m) ...
@@ -64,22 +64,29 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     A rim-pinched container (:func:`base.rim_pinch`) pours over the lip opposite the pinch,
     turned about world z on the way (``yaw``) so that this lip faces the chosen direction: the
     tilt then turns it about a horizontal axis across the pads, never about the closing axis.
-    A teapot (:func:`base.loop_handle`) is pinched at its opening's wall likewise
-    (:func:`base.shoulder_pinch_direction`) and tilted :data:`SHOULDER_POUR_ANGLE` when its
-    opening was seen narrower than its body."""
+    A teapot (:func:`base.shoulder_pinch`) is pinched at its opening's wall likewise
+    (:func:`base.shoulder_pinch`) and tilted :data:`SHOULDER_POUR_ANGLE`."""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     e = np.asarray(inputs.effect_point, float)
     dirs = target_directions(e)
     yaw = np.eye(3)
-    if rim_pinch(inputs) or loop_handle(inputs):
+    if rim_pinch(inputs) or shoulder_pinch(inputs):
         # a teapot too: pinched at its opening (base.grasp_frame), it pours over the opening's
         # lip opposite the pinch, its spout and handle to the sides
         w = dirs[RIM_PINCH_ACTIONS[variant.action % 4]]
         f0 = rim_opening_center(inputs)
-        w0 = -(shoulder_pinch_direction(inputs, variant) if loop_handle(inputs) else rim_pinch_direction(inputs))
+        w0 = -(shoulder_pinch_direction(inputs, variant) if shoulder_pinch(inputs) else rim_pinch_direction(inputs))
         yaw = yaw_to(w0, w)
         lip0 = f0 + inputs.held_opening_radius * w0
+    elif loop_handle(inputs):
+        # a wide mug pours away from its handle
+        w = dirs[RIM_PINCH_ACTIONS[variant.action % 4]]
+        f0 = functional_point(inputs)
+        w0 = -loop_handle_direction(inputs)
+        yaw = yaw_to(w0, w)
+        r_lip = inputs.held_opening_radius if inputs.held_opening_radius > 0 else 0.03
+        lip0 = f0 + r_lip * w0
     else:
         w = dirs[variant.action % 4]
         f0 = functional_point(inputs)
@@ -90,12 +97,11 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     lead = min(POUR_LEAD, POUR_LEAD_FRACTION * inputs.target_opening_radius)
     lip_target = np.array([e[0], e[1], inputs.rim_height + POUR_LIP_HEIGHT]) - lead * w
     over = carry(g, yaw, f0, np.array([e[0], e[1], f0[2] + lift]))
-    narrow = loop_handle(inputs) and inputs.held_body_radius > inputs.held_opening_radius + SHOULDER_MIN_RUN
-    angle = SHOULDER_POUR_ANGLE if narrow else POUR_ANGLE
+    angle = SHOULDER_POUR_ANGLE if shoulder_pinch(inputs) else POUR_ANGLE
     tilt = tilt_sequence(inputs, g, lip0, lip_target, w, angle, "tilt", 2.0,
                           held_hull(inputs), inputs.rim_height + 0.01, yaw=yaw, linear_first=True)
     phase = grasp_phase(inputs, g, lift)
-    if loop_handle(inputs):  # the inner finger passes through a teapot's opening
+    if shoulder_pinch(inputs):  # the inner finger passes through a teapot's opening
         phase = [replace(w_, opening=SHOULDER_PINCH_OPENING) if w_.gripper == "open" else w_ for w_ in phase]
     if body_grasp(inputs):
         pre = g.p - PRE_GRASP * g.r[:, 2] + BODY_PRE_GRASP_RISE * UP
