@@ -331,3 +331,47 @@ def test_cli_trains_and_evaluates_the_segmenter(tmp_path, capsys):
     assert eval_visual.main(["--affordance", "--checkpoint", str(tmp_path / "no.safetensors"), "--data", str(data)]) != 0
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "mrg-train affnet" in err
+
+
+# ----------------------------------------------------------------------------- the shipped segmenter
+
+
+@pytest.fixture(scope="module")
+def demo():
+    from mrg_pipeline.scene.instantiate import instantiate
+    from mrg_pipeline.scene.spec import load_scene
+    from mrg_pipeline.sim import layout
+    from mrg_pipeline.sim.world import World
+    from mrg_pipeline.stages.capture import capture
+
+    scene = instantiate(load_scene("kitchen-demo"))
+    world = World(scene, layout.camera_pose())
+    world.settle()
+    cap, gt = capture(world, np.random.default_rng(0))
+    return world, cap, gt
+
+
+def test_shipped_segmenter_finds_the_demo_spoons_handle(demo):
+    from mrg_pipeline.methods.arnet import load_segmenter
+
+    world, cap, gt = demo
+    sub, obj = load_segmenter().segment_many(cap, [gt.boxes[0], gt.boxes[1]])  # the shipped checkpoint
+    pts = affordance_points(Relation.SCOOP, sub, obj, cap)
+    pose = world.objects[0].entity.get_pose().to_transformation_matrix()
+    handle = world.objects[0].model.part("handle").vertices @ pose[:3, :3].T + pose[:3, 3]
+    assert pts.grasp_part == "grasp" and pts.effect_part == "contain"
+    # measured 2.3 mm from the handle's vertices (the oracle test allows 6 mm)
+    assert np.min(np.linalg.norm(handle - np.array(pts.grasp_point), axis=1)) < 0.006
+
+
+@pytest.mark.xfail(strict=True, reason="measured: the predicted contain/pour region of the demo bowl includes pixels that "
+                   "lift to the table 9 cm behind it (x min 0.211 m vs 0.302 m with GT parts), so the effect point, the "
+                   "centre of the region's horizontal bounding box, is 0.70 opening radii off the bowl's centre")
+def test_shipped_segmenter_effect_point_is_the_bowls_middle(demo):
+    from mrg_pipeline.methods.arnet import load_segmenter
+
+    world, cap, gt = demo
+    sub, obj = load_segmenter().segment_many(cap, [gt.boxes[0], gt.boxes[1]])
+    pts = affordance_points(Relation.SCOOP, sub, obj, cap)
+    bowl = world.objects[1]
+    assert np.linalg.norm(np.array(pts.effect_point[:2]) - bowl.entity.get_pose().p[:2]) < 0.2 * bowl.model.opening_radius
