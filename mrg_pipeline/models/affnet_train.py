@@ -46,7 +46,6 @@ from mrg_pipeline.models.affnet import (MODEL_NAME, NUM_CLASSES, AffNet, AffNetC
 from mrg_pipeline.models.data import ImageRecord, load_dataset, read_rgb
 
 CACHE_MARGIN = 0.35
-STATE_SCHEMA = ckpt.STATE_SCHEMA
 
 
 @dataclass(frozen=True)
@@ -188,49 +187,6 @@ def make_batch(cache: CropCache, idx: Sequence[int], cfg: AffNetConfig, tcfg: Af
     return x, y
 
 
-# ----------------------------------------------------------------------------- resume state
-
-
-def _save_state(out: Path, net: torch.nn.Module, opt: torch.optim.Optimizer, info: dict[str, Any]) -> None:
-    tpath, jpath = ckpt.resume_paths(out)
-    tensors: dict[str, torch.Tensor] = {f"model/{k}": v for k, v in net.state_dict().items()}
-    sd = opt.state_dict()
-    scalars: dict[str, dict[str, Any]] = {}
-    for idx, st in sd["state"].items():
-        for key, val in st.items():
-            if torch.is_tensor(val):
-                tensors[f"optim/{idx}/{key}"] = val
-            else:
-                scalars.setdefault(str(idx), {})[key] = val
-    ckpt._save_tensors(tpath, tensors, {"schema": STATE_SCHEMA, "model": MODEL_NAME})
-    data = dict(info)
-    data.update({"schema": STATE_SCHEMA, "param_groups": sd["param_groups"], "optim_scalars": scalars})
-    ckpt._atomic_json(jpath, data)
-
-
-def _read_state_info(out: Path) -> dict[str, Any] | None:
-    tpath, jpath = ckpt.resume_paths(out)
-    if not tpath.is_file() or not jpath.is_file():
-        return None
-    return ckpt._load_json(jpath, STATE_SCHEMA)
-
-
-def _load_state(out: Path, net: torch.nn.Module, opt: torch.optim.Optimizer) -> dict[str, Any]:
-    tpath, jpath = ckpt.resume_paths(out)
-    tensors = ckpt._load_tensors(tpath, STATE_SCHEMA, MODEL_NAME)
-    info = ckpt._load_json(jpath, STATE_SCHEMA)
-    net.load_state_dict({k[len("model/"):]: v for k, v in tensors.items() if k.startswith("model/")})
-    state: dict[int, dict[str, Any]] = {}
-    for k, v in tensors.items():
-        if k.startswith("optim/"):
-            _, idx, key = k.split("/", 2)
-            state.setdefault(int(idx), {})[key] = v
-    for idx, d in info.get("optim_scalars", {}).items():
-        state.setdefault(int(idx), {}).update(d)
-    opt.load_state_dict({"state": state, "param_groups": info["param_groups"]})
-    return info
-
-
 def lr_at(tcfg: AffTrainConfig, step: int, total: int) -> float:
     frac = min(1.0, step / max(1, total))
     return tcfg.lr * (tcfg.lr_floor + (1 - tcfg.lr_floor) * 0.5 * (1 + math.cos(math.pi * frac)))
@@ -269,12 +225,12 @@ def train_affnet(data_dir: str | Path, out: str | Path, config: AffTrainConfig =
         for p in (*ckpt.resume_paths(out), logp):
             p.unlink(missing_ok=True)
     else:
-        info = _read_state_info(out)
+        info = ckpt.read_state_info(out)
         if info is not None:
             if info.get("run") != run_id:
                 raise MrgError(f"{ckpt.resume_paths(out)[1]} is the state of another training run (other data or "
                                "settings); pass --restart to start over or choose another --out")
-            info = _load_state(out, net, opt)
+            info = ckpt.load_state(out, net, opt, kind=MODEL_NAME)
             start_epoch, start_pos, step = info["epoch"], info["position"], info["step"]
             _truncate_log(logp, step)
     n = len(cache)
@@ -323,7 +279,7 @@ def train_affnet(data_dir: str | Path, out: str | Path, config: AffTrainConfig =
                 bar.set_postfix(loss=f"{entry['loss']:.3f}")
                 sums, count, t_log = 0.0, 0, now
             if step % config.save_every == 0:
-                _save_state(out, net, opt, {"run": run_id, "epoch": epoch, "position": pos + 1, "step": step})
+                ckpt.save_state(out, net, opt, {"run": run_id, "epoch": epoch, "position": pos + 1, "step": step}, kind=MODEL_NAME)
             if step >= total_steps:
                 done = True
                 break
@@ -333,9 +289,9 @@ def train_affnet(data_dir: str | Path, out: str | Path, config: AffTrainConfig =
             logf.flush()
         epoch_losses = []
         if completed:
-            _save_state(out, net, opt, {"run": run_id, "epoch": epoch + 1, "position": 0, "step": step})
+            ckpt.save_state(out, net, opt, {"run": run_id, "epoch": epoch + 1, "position": 0, "step": step}, kind=MODEL_NAME)
         else:
-            _save_state(out, net, opt, {"run": run_id, "epoch": epoch, "position": pos + 1, "step": step})
+            ckpt.save_state(out, net, opt, {"run": run_id, "epoch": epoch, "position": pos + 1, "step": step}, kind=MODEL_NAME)
     bar.close()
     logf.close()
     train_s = time.perf_counter() - t_start

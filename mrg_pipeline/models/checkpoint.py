@@ -151,8 +151,9 @@ def load_arnet(path: str | Path, device: str | torch.device = "cpu"):
 # ----------------------------------------------------------------------------- training state
 
 
-def save_state(path: str | Path, model: torch.nn.Module, optimizer: torch.optim.Optimizer, info: Mapping[str, Any]) -> None:
-    """The resume state of a training run beside its checkpoint ``path``."""
+def save_state(path: str | Path, model: torch.nn.Module, optimizer: torch.optim.Optimizer, info: Mapping[str, Any],
+               kind: str = "arnet") -> None:
+    """The resume state of a training run of a ``kind`` model beside its checkpoint ``path``."""
     tpath, jpath = resume_paths(Path(path))
     tensors: dict[str, torch.Tensor] = {f"model/{k}": v for k, v in model.state_dict().items()}
     opt = optimizer.state_dict()
@@ -164,7 +165,7 @@ def save_state(path: str | Path, model: torch.nn.Module, optimizer: torch.optim.
             else:
                 scalars.setdefault(str(idx), {})[key] = val
     tensors["rng/torch"] = torch.get_rng_state()
-    _save_tensors(tpath, tensors, {"schema": STATE_SCHEMA, "model": "arnet"})
+    _save_tensors(tpath, tensors, {"schema": STATE_SCHEMA, "model": kind})
     data = dict(info)
     data.update({"schema": STATE_SCHEMA, "param_groups": opt["param_groups"], "optim_scalars": scalars})
     _atomic_json(jpath, data)
@@ -178,12 +179,13 @@ def read_state_info(path: str | Path) -> dict[str, Any] | None:
     return _load_json(jpath, STATE_SCHEMA)
 
 
-def load_state(path: str | Path, model: torch.nn.Module, optimizer: torch.optim.Optimizer) -> dict[str, Any] | None:
+def load_state(path: str | Path, model: torch.nn.Module, optimizer: torch.optim.Optimizer,
+               kind: str = "arnet") -> dict[str, Any] | None:
     """Restore a resume state into ``model`` and ``optimizer``; its JSON info, or None when there is none."""
     tpath, jpath = resume_paths(Path(path))
     if not tpath.is_file() or not jpath.is_file():
         return None
-    tensors = _load_tensors(tpath, STATE_SCHEMA, "arnet")
+    tensors = _load_tensors(tpath, STATE_SCHEMA, kind)
     info = _load_json(jpath, STATE_SCHEMA)
     model.load_state_dict({k[len("model/"):]: v for k, v in tensors.items() if k.startswith("model/")})
     state: dict[int, dict[str, Any]] = {}
