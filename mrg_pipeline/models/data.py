@@ -169,7 +169,7 @@ def hue_rotation(theta: float) -> torch.Tensor:
 
 def colour_jitter(image: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
     """Random appearance change of a (3, H, W) image in [0, 1], for held-out colours and
-    materials: a hue rotation c' = :func:`hue_rotation` (θ) · c, θ ~ U(−π, π) (it keeps each
+    materials: a hue rotation c' = :func:`hue_rotation`\ (θ) c, θ ~ U(−π, π) (it keeps each
     pixel's grey level and its distance from grey),
     then saturation s ~ U(0.5, 1.5) about the pixel's grey level, contrast k ~ U(0.75, 1.25)
     about the image mean and brightness b ~ U(0.75, 1.25): c'' = b·(m + k·(ḡ + s(c' − ḡ) − m)),
