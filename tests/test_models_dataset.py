@@ -139,39 +139,3 @@ def _train_and_resume(dataset, tmp_path):
     with pytest.raises(MrgError) as e:
         train(out, b, "base", cfg, progress=False, device=torch.device("cpu"))
     assert "another training run" in str(e.value) and "\n" not in str(e.value)
-
-
-def test_colour_jitter_keeps_grey_levels_under_a_pure_hue_rotation_and_stays_in_range():
-    import math
-
-    import torch
-
-    from mrg_pipeline.models import data
-
-    gen = torch.Generator().manual_seed(3)
-    image = torch.rand(3, 8, 10, generator=gen)
-    out = data.colour_jitter(image, torch.Generator().manual_seed(5))
-    assert out.shape == image.shape and float(out.min()) >= 0.0 and float(out.max()) <= 1.0
-    assert not torch.allclose(out, image)
-    # the hue rotation is a rotation about the grey axis: grey levels and each pixel's distance
-    # from grey are kept, a grey image stays as it is, and θ = 2π/3 permutes the channels
-    rot = data.hue_rotation(1.1)
-    c = torch.einsum("ij,jhw->ihw", rot, image)
-    assert torch.allclose(rot @ rot.T, torch.eye(3), atol=1e-6)
-    assert torch.allclose(c.mean(0), image.mean(0), atol=1e-6)
-    assert torch.allclose((c - c.mean(0)).norm(dim=0), (image - image.mean(0)).norm(dim=0), atol=1e-5)
-    grey = torch.full((3, 4, 4), 0.4)
-    assert torch.allclose(torch.einsum("ij,jhw->ihw", rot, grey), grey, atol=1e-6)
-    perm = data.hue_rotation(2 * math.pi / 3)
-    assert torch.allclose(perm @ torch.tensor([1.0, 0.0, 0.0]), torch.tensor([0.0, 1.0, 0.0]), atol=1e-6)
-
-
-def test_colour_jitter_is_deterministic_per_generator_seed():
-    import torch
-
-    from mrg_pipeline.models import data
-
-    image = torch.rand(3, 6, 6, generator=torch.Generator().manual_seed(0))
-    a = data.colour_jitter(image, torch.Generator().manual_seed(11))
-    b = data.colour_jitter(image, torch.Generator().manual_seed(11))
-    assert torch.equal(a, b)

@@ -38,9 +38,6 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-depth", action="store_true", help="affnet: RGB only (default: RGB + depth channels)")
     p.add_argument("--rpn-only-epochs", type=int, default=0,
                    help="train the RPN alone for the first N epochs, as the paper does (default 0: jointly from the start)")
-    p.add_argument("--colour-jitter", type=float, default=0.0, metavar="P",
-                   help="arnet: random hue, saturation, contrast and brightness on a fraction P of the steps "
-                        "(for held-out colours and materials; default 0: off)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
     p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
@@ -74,7 +71,7 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError("--device cuda asked but no CUDA device is available")
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
-                      rpn_only_epochs=args.rpn_only_epochs, colour_jitter=args.colour_jitter,
+                      rpn_only_epochs=args.rpn_only_epochs,
                       max_images=args.max_images, save_every=args.save_every or 200)
     meta = train(args.data, out, args.variant, cfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]

@@ -13,7 +13,6 @@ with ``target`` = ``boxes`` (G, 4) in full-resolution inclusive pixel corners, `
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -157,30 +156,6 @@ def flip_horizontal(image: torch.Tensor, target: dict[str, torch.Tensor], width:
     b = target["boxes"].clone()
     b[:, 0], b[:, 2] = width - 1 - target["boxes"][:, 2], width - 1 - target["boxes"][:, 0]
     return image.flip(-1), {**target, "boxes": b}
-
-
-def hue_rotation(theta: float) -> torch.Tensor:
-    """The 3×3 rotation of RGB space by ``theta`` about the grey axis ĝ = (1, 1, 1)/√3:
-    ``cos θ I + sin θ [ĝ]ₓ + (1 − cos θ) ĝĝᵀ`` (Rodrigues)."""
-    g = torch.full((3,), 1.0 / math.sqrt(3.0))
-    cross = torch.tensor([[0.0, -g[2], g[1]], [g[2], 0.0, -g[0]], [-g[1], g[0], 0.0]])
-    return math.cos(theta) * torch.eye(3) + math.sin(theta) * cross + (1 - math.cos(theta)) * torch.outer(g, g)
-
-
-def colour_jitter(image: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
-    """Random appearance change of a (3, H, W) image in [0, 1], for held-out colours and
-    materials: a hue rotation c' = :func:`hue_rotation`\ (θ) c, θ ~ U(−π, π) (it keeps each
-    pixel's grey level and its distance from grey),
-    then saturation s ~ U(0.5, 1.5) about the pixel's grey level, contrast k ~ U(0.75, 1.25)
-    about the image mean and brightness b ~ U(0.75, 1.25): c'' = b·(m + k·(ḡ + s(c' − ḡ) − m)),
-    clipped to [0, 1]. Boxes, masks and relations are unchanged."""
-    u = torch.rand(4, generator=gen)
-    s, k, b = 0.5 + float(u[1]), 0.75 + 0.5 * float(u[2]), 0.75 + 0.5 * float(u[3])
-    c = torch.einsum("ij,jhw->ihw", hue_rotation(float((2 * u[0] - 1) * math.pi)), image)
-    grey = c.mean(dim=0, keepdim=True)
-    c = grey + s * (c - grey)
-    m = c.mean()
-    return (b * (m + k * (c - m))).clamp(0.0, 1.0)
 
 
 def collate(batch):

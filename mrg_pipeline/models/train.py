@@ -2,8 +2,7 @@
 
 Schedule (the paper's §IV, scaled to the number of epochs): Adam (β₁ = 0.9, weight decay
 1e-5), learning rate 1e-3 multiplied by 0.1 every ``ceil(epochs / 3)`` epochs (the paper: every
-5 of 15), one image per step, horizontal flips with probability 0.5 (and, with
-``colour_jitter`` > 0, :func:`~mrg_pipeline.models.data.colour_jitter` with that probability), the RPN and every head
+5 of 15), one image per step, horizontal flips with probability 0.5, the RPN and every head
 trained jointly (``rpn_only_epochs`` trains the RPN alone first, as the paper does; default 0,
 since GT boxes are added to the RoIs from the first step). Losses: RPN objectness + box,
 detection objectness + box, attribute (variants ``att``/``att+ct``) and relation.
@@ -40,7 +39,7 @@ import torch
 from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models import checkpoint as ckpt
 from mrg_pipeline.models.arnet import ARNet, ARNetConfig, check_variant
-from mrg_pipeline.models.data import ARNetDataset, colour_jitter, flip_horizontal, load_dataset
+from mrg_pipeline.models.data import ARNetDataset, flip_horizontal, load_dataset
 
 
 @dataclass(frozen=True)
@@ -52,7 +51,6 @@ class TrainConfig:
     lr_step_epochs: int = 0  # 0: ceil(epochs / 3)
     rpn_only_epochs: int = 0
     flip: bool = True
-    colour_jitter: float = 0.0  # probability of data.colour_jitter per step (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
@@ -163,10 +161,6 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
             image, target, rec = ds[i]
             if config.flip and flips[pos]:
                 image, target = flip_horizontal(image, target, rec.width)
-            if config.colour_jitter > 0:  # its own stream, so the samplers' draws do not depend on it
-                cgen = torch.Generator().manual_seed(2**40 + config.seed * 1_000_000 + step)
-                if float(torch.rand(1, generator=cgen)) < config.colour_jitter:
-                    image = colour_jitter(image, cgen)
             sgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step)
             losses = net.forward_train(image.unsqueeze(0).to(device), [target], rec.width, rec.height, sgen, rpn_only)
             opt.zero_grad(set_to_none=True)
