@@ -96,8 +96,11 @@ def test_truncated_episode_recovers_whole_chunks_and_says_partial(two_runs, tmp_
 def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path):
     out = tmp_path / "int.mcap"
     partial = tmp_path / "int.mcap.partial"
+    # a shell that starts a job in the background ignores SIGINT in it, and the child would
+    # inherit that: give the child the default disposition, as a terminal's Ctrl-C finds it
     proc = subprocess.Popen([sys.executable, "-m", "mrg_pipeline.cli.run", "--scene", "kitchen-demo", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not partial.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)

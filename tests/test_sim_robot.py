@@ -10,6 +10,7 @@ import sapien
 
 from mrg_pipeline.sim.robot import (
     FINGER_LINKS,
+    FINGER_MATERIAL,
     GRIPPER_MAX_OPENING,
     HOME_Q,
     ROOT_LINK,
@@ -96,7 +97,7 @@ def test_tool_frame_is_between_the_closed_pads(sim: tuple[sapien.Scene, Robot]) 
         assert abs(local[0]) < half[0] and abs(local[2]) < half[2], name
         # The pad's inner face (−side·half_y in pad coordinates) passes through the tool frame.
         assert local[1] == pytest.approx(-side * half[1], abs=1e-3), name
-        assert physical_friction(link) == (1.0, 1.0)
+        assert physical_friction(link) == pytest.approx(FINGER_MATERIAL[:2])  # rubber pads
     assert PAD_Z[0] < 0.13 < PAD_Z[1]
 
 
