@@ -314,22 +314,11 @@ def default_checkpoint() -> Path:
 
 def load_affnet(path: str | Path) -> tuple[AffNet, dict[str, Any]]:
     """``(AffNet in eval mode, metadata)`` of a checkpoint; a missing or foreign file is a one-line error."""
-    from mrg_pipeline.models.checkpoint import CheckpointError, file_hash, load_checkpoint, sidecar
+    from mrg_pipeline.models.checkpoint import CheckpointError, load_model
 
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"affordance segmenter checkpoint {path} not found "
                               f"(train one with mrg-train affnet --data DIR --out {path})")
-    state, meta = load_checkpoint(path, MODEL_NAME)
-    try:
-        cfg = AffNetConfig.from_dict(meta["config"])
-    except (KeyError, TypeError) as err:
-        raise CheckpointError(f"checkpoint metadata {sidecar(path)} has no valid AffNet config ({err})") from None
-    net = AffNet(cfg)
-    missing, unexpected = net.load_state_dict(state, strict=False)
-    if missing or unexpected:
-        what = f"missing {missing[0]!r}" if missing else f"unexpected {unexpected[0]!r}"
-        raise CheckpointError(f"checkpoint {path} does not fit the AffNet model ({what})")
-    meta = dict(meta)
-    meta["hash"] = meta.get("sha256") or file_hash(path)
+    net, meta = load_model(path, MODEL_NAME, AffNetConfig, AffNet, lambda cfg: "AffNet")
     return net.eval(), meta

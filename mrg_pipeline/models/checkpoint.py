@@ -20,7 +20,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import torch
 
@@ -129,22 +129,32 @@ def load_checkpoint(path: str | Path, model: str = "arnet") -> tuple[dict[str, t
     return {k: (v.float() if v.is_floating_point() else v) for k, v in tensors.items()}, meta
 
 
+def load_model(path: str | Path, kind: str, config_type: Any, model_type: Any, label: Callable[[Any], str]):
+    """``(model, metadata)`` of a ``kind`` checkpoint: its config from the sidecar
+    (``config_type.from_dict``), the model built from it (``model_type(cfg)``) and the weights
+    loaded strictly; each mismatch is a one-line :class:`CheckpointError` naming ``label(cfg)``."""
+    path = Path(path)
+    state, meta = load_checkpoint(path, kind)
+    try:
+        cfg = config_type.from_dict(meta["config"])
+    except (KeyError, TypeError) as err:
+        raise CheckpointError(f"checkpoint metadata {sidecar(path)} has no valid {label(None)} config ({err})") from None
+    net = model_type(cfg)
+    missing, unexpected = net.load_state_dict(state, strict=False)
+    if missing or unexpected:
+        what = f"missing {missing[0]!r}" if missing else f"unexpected {unexpected[0]!r}"
+        raise CheckpointError(f"checkpoint {path} does not fit the {label(cfg)} model ({what})")
+    meta = dict(meta)
+    meta["hash"] = meta.get("sha256") or file_hash(path)
+    return net, meta
+
+
 def load_arnet(path: str | Path, device: str | torch.device = "cpu"):
     """``(ARNet in eval mode, metadata)`` of a checkpoint."""
     from mrg_pipeline.models.arnet import ARNet, ARNetConfig
 
-    state, meta = load_checkpoint(path, "arnet")
-    try:
-        cfg = ARNetConfig.from_dict(meta["config"])
-    except (KeyError, TypeError) as err:
-        raise CheckpointError(f"checkpoint metadata {sidecar(Path(path))} has no valid AR-Net config ({err})") from None
-    net = ARNet(cfg)
-    missing, unexpected = net.load_state_dict(state, strict=False)
-    if missing or unexpected:
-        what = f"missing {missing[0]!r}" if missing else f"unexpected {unexpected[0]!r}"
-        raise CheckpointError(f"checkpoint {path} does not fit the AR-Net {cfg.variant} model ({what})")
-    meta = dict(meta)
-    meta["hash"] = meta.get("sha256") or file_hash(Path(path))
+    net, meta = load_model(path, "arnet", ARNetConfig, ARNet,
+                           lambda cfg: "AR-Net" if cfg is None else f"AR-Net {cfg.variant}")
     return net.to(device).eval(), meta
 
 
