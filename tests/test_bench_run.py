@@ -2,7 +2,8 @@
 workers, resume, and re-running archived episodes from the mrg stage.
 
 Every episode is real (SAPIEN world, render, physics for the oracle). The suite is two small
-scenes; the fault tests use ``dkg``, which is recorded as not available after the capture,
+scenes; the fault tests use ``dkg`` with its detector checkpoint missing (``$MRG_DKG_CHECKPOINT``
+names no file, :data:`MISSING_DKG`), which is recorded as not available after the capture,
 and the fault hook fires at the scene stage, so a killed attempt costs only a process start.
 """
 
@@ -53,8 +54,12 @@ scenes:
 CAMERA_TOPICS = ["/camera/color", "/camera/depth", "/camera/calibration", "/gt/mrg"]
 
 
+#: dkg made unavailable (its detector checkpoint missing), so that its episodes stop after the capture.
+MISSING_DKG = {"MRG_DKG_CHECKPOINT": "/nonexistent/dkg-detector.safetensors"}
+
+
 def _bench(*args: str, env: dict | None = None, timeout: float = 900) -> subprocess.CompletedProcess:
-    full = dict(os.environ, **(env or {}))
+    full = {**os.environ, **MISSING_DKG, **(env or {})}
     return subprocess.run([str(BIN / "mrg-bench"), *args], capture_output=True, text=True, env=full, timeout=timeout)
 
 
@@ -175,7 +180,8 @@ def test_killed_worker_is_retried_then_an_error_episode_and_a_rerun_resumes(suit
     assert _results(out)["tiny-b_dkg"][0] == "finished"
 
 
-def test_a_hung_worker_is_killed_at_the_timeout(suite_file, tmp_path):
+def test_a_hung_worker_is_killed_at_the_timeout(suite_file, tmp_path, monkeypatch):
+    monkeypatch.setenv("MRG_DKG_CHECKPOINT", MISSING_DKG["MRG_DKG_CHECKPOINT"])
     spec = load_suite(suite_file).scenes[0]
     (job,) = suite_jobs([spec], ("dkg",), tmp_path)
     job = Job(job.name, job.out, job.method, scene=job.scene, fault=f"{job.name}:2:hang")

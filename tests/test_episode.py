@@ -31,7 +31,10 @@ PRODUCED_TOPICS = {
 def two_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("episodes")
     spec = load_scene("kitchen-demo")
-    return [run_episode(spec, "dkg", out / f"run{k}.mcap") for k in range(2)]
+    # dkg with its detector checkpoint missing: the method is recorded as not available after the capture
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MRG_DKG_CHECKPOINT", str(out / "missing-dkg-detector.safetensors"))
+        return [run_episode(spec, "dkg", out / f"run{k}.mcap") for k in range(2)]
 
 
 def _messages(path: Path, topic: str):

@@ -1,5 +1,7 @@
-"""``mrg-train arnet|affnet``: train AR-Net (:mod:`mrg_pipeline.models.train`) or the affordance
-segmenter AffNet (:mod:`mrg_pipeline.models.affnet_train`) on a ``mrg-dataset`` folder."""
+"""``mrg-train arnet|affnet|detector``: train AR-Net (:mod:`mrg_pipeline.models.train`), the affordance
+segmenter AffNet (:mod:`mrg_pipeline.models.affnet_train`) or the DKG baseline's category detector
+(:mod:`mrg_pipeline.models.detector`: AR-Net's frozen detection path + a category head, and the
+knowledge graph of the training GT) on a ``mrg-dataset`` folder."""
 
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ def _parser() -> argparse.ArgumentParser:
         "affnet trains on the CPU unless --device says otherwise. Re-running the same command resumes from the last "
         "saved state.",
     )
-    p.add_argument("model", help="arnet (AR-Net) or affnet (the affordance segmenter); detector: another issue")
+    p.add_argument("model", help="arnet (AR-Net), affnet (the affordance segmenter) or detector (the DKG baseline: "
+                   "a category head on AR-Net's frozen detection path, plus the knowledge graph of the training GT)")
     p.add_argument("--variant", default="att+ct", choices=("base", "att", "ct", "att+ct"),
                    help="AR-Net ablation (default att+ct, the paper's AR-Net)")
     p.add_argument("--data", type=Path, required=True, help="training dataset folder (mrg-dataset --split train)")
@@ -46,6 +49,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1,
                    help="torch CPU threads (default 1: on a shared 2-core machine one thread ran a step in 0.08 s, "
                    "two threads in 0.3-1.4 s; 0 = torch's default)")
+    p.add_argument("--arnet", type=Path, default=None,
+                   help="detector: the AR-Net checkpoint whose detection path is reused (default: the shipped arnet-att+ct)")
+    p.add_argument("--eval-data", type=Path, action="append", default=[],
+                   help="detector: after training, evaluate on this dataset (repeatable; category accuracy, PR/RR@1,5) "
+                   "and record it in the checkpoint's JSON sidecar")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -54,8 +62,6 @@ def _body(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.model not in MODELS:
         raise UnknownNameError(f"unknown model {args.model!r} (known: {', '.join(MODELS)})")
-    if args.model not in ("arnet", "affnet"):
-        raise MrgError(f"training {args.model!r} is not implemented in this version yet (try: mrg-train arnet or affnet)")
     if args.epochs is not None and args.epochs < 1:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
     import torch
@@ -66,6 +72,8 @@ def _body(argv: Sequence[str] | None) -> int:
         torch.set_num_threads(args.threads)
     if args.model == "affnet":
         return _affnet(args)
+    if args.model == "detector":
+        return _detector(args)
     device = default_device() if args.device == "auto" else torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise MrgError("--device cuda asked but no CUDA device is available")
@@ -101,6 +109,24 @@ def _affnet(args: argparse.Namespace) -> int:
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "steps": m["steps"], "samples": m["samples"],
                       "final_loss": m["final_loss"], "train_subset_mIoU": m["train_subset"]["iou"]["mIoU"],
                       "train_subset_Fw": m["train_subset"]["fw"]["mean"], "log": str(log_path(out))}))
+    return 0
+
+
+def _detector(args: argparse.Namespace) -> int:
+    from mrg_pipeline.models.detector import DetectorTrainConfig, train_detector
+    from mrg_pipeline.models.train import log_path
+
+    if args.arnet is not None and not args.arnet.is_file():
+        raise MrgError(f"--arnet {args.arnet}: no such file")
+    out = args.out or Path("dkg-detector.safetensors")
+    cfg = DetectorTrainConfig(epochs=args.epochs or 40, lr=args.lr or 1e-3, seed=args.seed, max_images=args.max_images)
+    meta = train_detector(args.data, out, args.arnet, cfg, progress=not args.quiet, eval_dirs=args.eval_data)
+    m = meta["metrics"]
+    print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),
+                      "categories": len(meta["categories"]), "kg_triples": m["kg_triples"], "samples": m["samples"],
+                      "train_seconds": round(m["train_seconds"], 1), "log": str(log_path(out)),
+                      "evaluation": {k: {c: v.get(c) for c in ("gt_box_accuracy", "RR@1", "RR@5")}
+                                     for k, v in meta.get("evaluation", {}).items()}}))
     return 0
 
 

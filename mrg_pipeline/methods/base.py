@@ -8,6 +8,8 @@ upper bound that isolates manipulation from perception.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Protocol
 
 from mrg_pipeline import __version__
@@ -16,6 +18,9 @@ from mrg_pipeline.stages.affordance import PartMask
 from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
 
 METHODS: tuple[str, ...] = ("arnet", "dkg", "as", "oracle")
+#: Environment variables naming the default checkpoint of a method instead of the shipped one
+#: (a missing file then makes the method unavailable: how tests exercise that path end to end).
+CHECKPOINT_ENV = {"dkg": "MRG_DKG_CHECKPOINT", "as": "MRG_AS_CHECKPOINT"}
 
 
 class MethodUnavailable(MrgError):
@@ -37,8 +42,12 @@ class Method(Protocol):
 
 def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str | None = None,
                 checkpoint: str | None = None) -> Method:
-    """The method called ``name``. The oracle needs the capture's ground truth; AR-Net ignores it
-    (its MRG comes from its checkpoint, its part masks from the AffNet segmenter's)."""
+    """The method called ``name``. The oracle needs the capture's ground truth; AR-Net, DKG and AS
+    ignore it (their MRGs come from their checkpoints, their part masks from the AffNet
+    segmenter's). ``checkpoint``: AR-Net's, DKG's detector (default the shipped
+    ``dkg-detector.safetensors``, or ``$MRG_DKG_CHECKPOINT``), or for AS the AR-Net checkpoint
+    whose detections give the boxes (default the shipped att+ct, or ``$MRG_AS_CHECKPOINT``);
+    a missing one makes the method :class:`MethodUnavailable` (one line)."""
     if name == "arnet":
         from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, ARNetMethod, default_checkpoint
 
@@ -52,6 +61,23 @@ def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str
         if ground_truth is None:
             raise MrgError("the oracle method needs the capture's ground truth")
         return OracleMethod(ground_truth)
+    if name in ("dkg", "as"):
+        from mrg_pipeline.methods.arnet import default_checkpoint as arnet_default
+        from mrg_pipeline.models.detector import default_checkpoint as dkg_default
+
+        default = dkg_default() if name == "dkg" else arnet_default()
+        path = Path(checkpoint or os.environ.get(CHECKPOINT_ENV[name]) or default)
+        if not path.is_file():
+            how = "mrg-train detector --data DIR" if name == "dkg" else "mrg-train arnet --data DIR"
+            raise MethodUnavailable(f"no {'DKG detector' if name == 'dkg' else 'AR-Net (for the AS boxes)'} "
+                                    f"checkpoint {path} (train one with {how} --out {path})")
+        if name == "dkg":
+            from mrg_pipeline.methods.dkg import DKGMethod
+
+            return DKGMethod(path, ground_truth)
+        from mrg_pipeline.methods.as_ import ASMethod
+
+        return ASMethod(path, ground_truth)
     if name in METHODS:
         raise MethodUnavailable(f"method {name!r} is not implemented in mrg-pipeline {__version__} yet (try --method oracle)")
     raise UnknownNameError(f"unknown method {name!r} (known: {', '.join(METHODS)})")
