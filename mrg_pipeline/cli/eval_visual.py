@@ -1,4 +1,5 @@
-"""``mrg-eval-visual``: the paper's Table II (PR@1, PR@5, RR@1, RR@5) for AR-Net checkpoints on a dataset;
+"""``mrg-eval-visual``: the paper's Table II (PR@1, PR@5, RR@1, RR@5) for AR-Net checkpoints on a dataset
+(``--method dkg``: for the DKG baseline's detector and knowledge graph);
 with ``--affordance``, the AffNet segmenter's per-class IoU, weighted F-measure and grasp/effect
 point errors (:mod:`mrg_pipeline.models.affnet_eval`)."""
 
@@ -31,6 +32,9 @@ def _parser() -> argparse.ArgumentParser:
         "With --affordance: the affordance segmenter on the GT boxes (per-class IoU, weighted F-measure F^w_1 of "
         "Margolin et al. 2014, grasp and effect point errors in mm against the GT parts for each point choice).",
     )
+    p.add_argument("--method", choices=("arnet", "dkg"), default="arnet",
+                   help="whose graphs: arnet (AR-Net checkpoints, default) or dkg (the DKG baseline's detector + knowledge "
+                   "graph; default checkpoint: the shipped dkg-detector.safetensors)")
     p.add_argument("--affordance", action="store_true",
                    help="evaluate the affordance segmenter (default checkpoint: the shipped affnet.safetensors)")
     p.add_argument("--no-points", action="store_true", help="with --affordance: segmentation metrics only")
@@ -62,11 +66,21 @@ def _body(argv: Sequence[str] | None) -> int:
         torch.set_num_threads(args.threads)
     if args.affordance:
         return _affordance(args)
-    checkpoints = args.checkpoint or default_checkpoints()
-    if not checkpoints:
-        raise MrgError("no checkpoint given and none shipped in mrg_pipeline/models/checkpoints (train one with mrg-train arnet)")
-    datasets = [load_dataset(d, limit=args.max_images or None) for d in args.data]
-    nets = [(p, *load_arnet(p)) for p in checkpoints]
+    if args.method == "dkg":
+        from mrg_pipeline.models.detector import default_checkpoint as dkg_default, load_detector
+
+        checkpoints = args.checkpoint or [dkg_default()]
+        datasets = [load_dataset(d, limit=args.max_images or None) for d in args.data]
+        nets = []
+        for p in checkpoints:
+            net, meta = load_detector(p)
+            nets.append((p, net, {**meta, "variant": "dkg"}))
+    else:
+        checkpoints = args.checkpoint or default_checkpoints()
+        if not checkpoints:
+            raise MrgError("no checkpoint given and none shipped in mrg_pipeline/models/checkpoints (train one with mrg-train arnet)")
+        datasets = [load_dataset(d, limit=args.max_images or None) for d in args.data]
+        nets = [(p, *load_arnet(p)) for p in checkpoints]
     variants = [meta["variant"] for _, _, meta in nets]
     unique = len(set(variants)) == len(variants)
     result = []
