@@ -282,3 +282,24 @@ def test_scoop_pushes_the_tip_toward_the_contents_along_the_floor() -> None:
     assert (end[:2] - start[:2]) @ toward > 0.01  # pushed toward the contents' side
     assert np.linalg.norm(end[:2] - np.asarray(cp[:2])) < 0.012  # ends at the contents
     assert abs(start[2] - end[2]) < 1e-6 and abs(end[2] - inputs.floor_height) < 0.003  # along the floor
+
+
+def test_contain_food_opens_narrow_and_tilted_grasp_keeps_the_fingers_off_the_table() -> None:
+    from mrg_pipeline.motion.primitives.contain import FOOD_MAX_Y_TILT, FOOD_OPENING_MARGIN, FOOD_TIP_CLEARANCE
+
+    # a cucumber (r 1.65 cm) lying tangentially 0.56 m from the base, put into a wok
+    inputs = PrimitiveInputs(
+        Relation.CONTAIN, (0.557, 0.043, 0.033), (0.13, -0.99, 0.0), (0.36, -0.10, 0.09),
+        held_height=0.033, target_height=0.09, target_floor_height=0.006, target_opening_radius=0.097,
+        functional_half_width=0.0178, functional_half_length=0.064, held_center=(0.556, 0.042, 0.0), grasp_part="body",
+    )
+    width = 2 * 0.0178 + FOOD_OPENING_MARGIN
+    for variant in (GraspVariant(), GraspVariant(tilt_rad=math.radians(45), tilt_axis="y")):
+        wps = waypoints(inputs, variant)
+        opens = [w for w in wps if w.gripper == "open"]
+        assert opens and all(w.opening == pytest.approx(width) for w in opens)
+    wps = {w.name: w for w in waypoints(inputs, GraspVariant(tilt_rad=math.radians(45), tilt_axis="y"))}
+    m = wps["descend"].tool_pose.matrix()
+    assert math.acos(-m[2, 2]) == pytest.approx(FOOD_MAX_Y_TILT)  # the tilt clamped
+    tips = [m[:3, 3] + s * 0.5 * width * m[:3, 0] + 0.01 * m[:3, 2] for s in (-1.0, 1.0)]
+    assert min(t[2] for t in tips) >= FOOD_TIP_CLEARANCE - 1e-9

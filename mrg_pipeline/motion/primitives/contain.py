@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from mrg_pipeline.motion.primitives.base import (
     CLEARANCE,
     CLOSE_DWELL_S,
+    PAD_MID,
+    Grasp,
     MIN_LIFT,
     PRE_GRASP,
     UP,
@@ -41,6 +44,20 @@ CONTAIN_FOOD_LYING_FIT = 1.0
 #: After the retreat the arm waits this long (s) for the item to come to rest in the container
 #: (a carrot let go upright in a cup still slid along its wall 1 s later).
 SETTLE_WAIT_S = 1.5
+#: A food is approached with the fingers open this much wider than it (m), not fully (96 mm):
+#: fully open, the lower finger of a far grasp (approach leaning outward, the fingers closing
+#: in a tilted plane) dipped into the table beside a lying cucumber 0.56 m from the base,
+#: where a vertical approach is out of reach. Opened at release only this far, too, the fingers
+#: let an upright carrot go in a mug's 8 cm opening and it came to rest; opened fully there it
+#: kept rocking (0.04 m/s after 1.5 s).
+FOOD_OPENING_MARGIN = 0.03
+#: Largest tilt about tool y of a food's grasp (rad) ...
+FOOD_MAX_Y_TILT = math.radians(15.0)
+#: ... the tool frame then backed off along the approach from the pads' middle (m; the pads
+#: reach 10 mm beyond the tool frame) ...
+FOOD_TILT_BACKOFF = 0.012
+#: ... and raised until the lower open finger's tip is this high over the table (m).
+FOOD_TIP_CLEARANCE = 0.006
 
 
 def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -60,8 +77,10 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
     ``variant.action`` picks the alternative: the preferred way first (lying if it fits or,
     for a food, up to :data:`CONTAIN_FOOD_LYING_FIT` opening radii long; leaning for a
     handle-held utensil up to :data:`CONTAIN_LEAN_FIT`; upright beyond), then the others in
-    turn. After the retreat the arm waits :data:`SETTLE_WAIT_S` for the item to come to rest."""
-    g = grasp_frame(inputs, variant)
+    turn. After the retreat the arm waits :data:`SETTLE_WAIT_S` for the item to come to rest.
+    A food is approached and let go with the fingers open only :data:`FOOD_OPENING_MARGIN` wider
+    than it, and a far grasp tilted about tool y keeps the lower finger off the table (:func:`_grasp`)."""
+    g = _grasp(inputs, variant)
     rim = inputs.rim_height
     lift = max(MIN_LIFT, rim + CLEARANCE)
     e = np.asarray(inputs.effect_point, float)
@@ -113,21 +132,50 @@ def contain(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> 
         if not lying_fits or phi < math.radians(89.0):
             z_turn = max(c[2] + item_lift, centre[2] + raise_z)
             turn = [Waypoint("turn", carry(g, q, c, np.array([c[0], c[1], z_turn])))]
-        return grasp_phase(inputs, g, item_lift) + turn + [
+        return _food_opening(inputs, grasp_phase(inputs, g, item_lift) + turn + [
             Waypoint("transport", up),
             Waypoint("lower", down, linear=True),
             Waypoint("release", down, "open", dwell_s=CLOSE_DWELL_S),
             Waypoint("retreat", pose_of(q @ g.r, np.asarray(down.p) + PRE_GRASP * UP), linear=True,
                      dwell_s=SETTLE_WAIT_S),
-        ]
+        ])
     bottom = inputs.floor_height + 0.01
     if r_open < 0.07:
         bottom = max(bottom, rim + 0.02 - gp[2])
     over = np.array([e[0], e[1], gp[2] + lift])
     low = np.array([e[0], e[1], gp[2] + bottom])
-    return grasp_phase(inputs, g, lift) + [
+    return _food_opening(inputs, grasp_phase(inputs, g, lift) + [
         Waypoint("transport", carry(g, eye, gp, over)),
         Waypoint("lower", carry(g, eye, gp, low), linear=True),
         Waypoint("release", carry(g, eye, gp, low), "open", dwell_s=CLOSE_DWELL_S),
         Waypoint("retreat", carry(g, eye, gp, low + PRE_GRASP * UP), linear=True, dwell_s=SETTLE_WAIT_S),
-    ]
+    ])
+
+
+def _grasp(inputs: PrimitiveInputs, variant: GraspVariant) -> Grasp:
+    """:func:`base.grasp_frame`; for a food with the approach tilted about tool y (the fingers
+    then close in a tilted plane, the lower one toward the table) the tilt is at most
+    :data:`FOOD_MAX_Y_TILT` and the tool frame goes where the pads' middle line crosses the
+    food's axis, backed off along the approach by :data:`FOOD_TILT_BACKOFF` and raised until the
+    lower open finger's tip is :data:`FOOD_TIP_CLEARANCE` above the table."""
+    if inputs.grasp_part != "body" or variant.tilt_axis != "y" or not variant.tilt_rad:
+        return grasp_frame(inputs, variant)
+    t = float(np.clip(variant.tilt_rad, -FOOD_MAX_Y_TILT, FOOD_MAX_Y_TILT))
+    g = grasp_frame(inputs, replace(variant, tilt_rad=t))
+    z = g.r[:, 2]
+    c = np.array([g.p[0], g.p[1], 0.5 * inputs.held_height])
+    p = c + (PAD_MID - FOOD_TILT_BACKOFF) * z
+    half = 0.5 * (2.0 * inputs.functional_half_width + FOOD_OPENING_MARGIN) if inputs.functional_half_width > 0 else 0.048
+    tip = p[2] - half * abs(float(g.r[2, 0])) + 0.01 * float(z[2])
+    p[2] += max(0.0, FOOD_TIP_CLEARANCE - tip)
+    return Grasp(g.r, p)
+
+
+def _food_opening(inputs: PrimitiveInputs, wps: list[Waypoint]) -> list[Waypoint]:
+    """A food's open waypoints open the fingers only :data:`FOOD_OPENING_MARGIN` wider than its
+    observed width across the grasp axis (``2 × functional_half_width``; unknown: fully)."""
+    if inputs.grasp_part != "body" or inputs.functional_half_width <= 0:
+        return wps
+    width = 2.0 * inputs.functional_half_width + FOOD_OPENING_MARGIN
+    return [replace(w, opening=width) if w.gripper == "open" and (w.opening is None or w.opening > width) else w
+            for w in wps]
