@@ -33,6 +33,13 @@ tall cleaver blade needs none (its straight edge then stays level, tip off the t
 knife blade needs 15–30° (its edge curves up to the tip, which keeps the tip off the table).
 Actions (``variant.action``, :data:`CUT_STYLES`): (lean, azimuth offset) in degrees, the
 planner taking the first that is reachable.
+
+A grasp variant's tilt about the tool's y (the handle's direction: the approach leans across
+the handle, which turns the fingers' closing axis off the horizontal) is scaled by
+:data:`CROSS_TILT_SCALE`: a flat knife handle pinched along a closing axis 25° off the table's
+plane was wedged out between the pads as they closed (paper-seen-03, -11: the fingers closed
+on nothing during the lift), at 15° it held. A tilt about the tool's x (the approach leaning
+along the handle, the closing axis staying horizontal) is kept.
 """
 
 from __future__ import annotations
@@ -88,6 +95,9 @@ HEEL_CLEARANCE = 0.02
 #: 17–25 mm wide, so 45 mm leaves ≥ 10 mm each side; fully open (96 mm), a finger tilted for a
 #: far grasp dips into the table, and a wide finger lands on the food or a neighbour.
 PRE_GRASP_OPENING = 0.038
+#: Scale of a grasp variant's tilt about the tool's y (across the handle; module docstring):
+#: the planner's 25° and 45° become 15° and 27°.
+CROSS_TILT_SCALE = 0.6
 #: Hold at the end of the press (s).
 PRESS_DWELL_S = 0.5
 
@@ -158,6 +168,8 @@ def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list
     (transport), press the edge along its own direction to :data:`CUT_DEPTH_FRACTION` of the
     target's height, hold, withdraw (module docstring)."""
     inputs = near_blade_grasp(inputs)
+    if variant.tilt_axis == "y":
+        variant = replace(variant, tilt_rad=CROSS_TILT_SCALE * variant.tilt_rad)
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     f0 = functional_point(inputs)
