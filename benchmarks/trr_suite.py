@@ -1,6 +1,6 @@
 """Task recognition rate (TRR) of an MRG method on a whole suite, without manipulation.
 
-    python benchmarks/trr_suite.py [--suite episodes/suites/paper.yaml] [--method arnet]
+    python benchmarks/trr_suite.py [--suite episodes/suites/paper.yaml] [--method arnet|dkg|as|oracle]
                                    [--variant att+ct] [--checkpoint FILE] [--only NAME,...]
 
 Each scene runs the stages an episode runs up to task recognition (scene → settle → capture →
@@ -26,9 +26,10 @@ sys.path.insert(0, str(ROOT))
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--suite", default=str(ROOT / "episodes" / "suites" / "paper.yaml"))
-    ap.add_argument("--method", default="arnet")
+    ap.add_argument("--method", default="arnet", help="arnet (default), dkg, as or oracle (make_method's names)")
     ap.add_argument("--variant", default=None)
-    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--checkpoint", default=None,
+                    help="arnet: its checkpoint; dkg: the detector's; as: the AR-Net whose detections give the boxes")
     ap.add_argument("--only", default="", help="comma-separated scene names (default: all)")
     args = ap.parse_args(argv)
 

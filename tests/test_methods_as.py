@@ -84,3 +84,18 @@ def test_missing_arnet_checkpoint_makes_as_unavailable_in_one_line(tmp_path, mon
     with pytest.raises(MethodUnavailable, match="mrg-train arnet") as err:
         make_method("as")
     assert "\n" not in str(err.value)
+
+
+def test_fitted_threshold_is_used_only_with_the_checkpoints_it_was_fitted_with(tmp_path):
+    import json
+
+    from mrg_pipeline.methods.as_ import SCHEMA, fitted_threshold
+
+    path = tmp_path / "as.json"
+    assert fitted_threshold("sha256:a", "sha256:b", path) == (0.0, "as.json absent: τ = 0")
+    path.write_text(json.dumps({"schema": SCHEMA, "threshold": 0.3, "images": 200,
+                                "arnet_sha256": "sha256:a", "affnet_sha256": "sha256:b"}))
+    tau, why = fitted_threshold("sha256:a", "sha256:b", path)
+    assert tau == 0.3 and "200 training images" in why
+    assert fitted_threshold("sha256:other", "sha256:b", path)[0] == 0.0
+    assert "other checkpoints" in fitted_threshold("sha256:a", "sha256:other", path)[1]

@@ -14,7 +14,7 @@ from mrg_pipeline.cli._common import run_main
 from mrg_pipeline.errors import MrgError, UnknownNameError
 
 PROG = "mrg-train"
-MODELS = ("arnet", "affnet", "detector")
+MODELS = ("arnet", "affnet", "detector", "as")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -26,7 +26,8 @@ def _parser() -> argparse.ArgumentParser:
         "saved state.",
     )
     p.add_argument("model", help="arnet (AR-Net), affnet (the affordance segmenter) or detector (the DKG baseline: "
-                   "a category head on AR-Net's frozen detection path, plus the knowledge graph of the training GT)")
+                   "a category head on AR-Net's frozen detection path, plus the knowledge graph of the training GT); as: fit the "
+                   "AS baseline's MRG threshold on training images (writes as.json, default in the shipped checkpoints folder)")
     p.add_argument("--variant", default="att+ct", choices=("base", "att", "ct", "att+ct"),
                    help="AR-Net ablation (default att+ct, the paper's AR-Net)")
     p.add_argument("--data", type=Path, required=True, help="training dataset folder (mrg-dataset --split train)")
@@ -74,6 +75,8 @@ def _body(argv: Sequence[str] | None) -> int:
         return _affnet(args)
     if args.model == "detector":
         return _detector(args)
+    if args.model == "as":
+        return _as(args)
     device = default_device() if args.device == "auto" else torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise MrgError("--device cuda asked but no CUDA device is available")
@@ -127,6 +130,21 @@ def _detector(args: argparse.Namespace) -> int:
                       "train_seconds": round(m["train_seconds"], 1), "log": str(log_path(out)),
                       "evaluation": {k: {c: v.get(c) for c in ("gt_box_accuracy", "RR@1", "RR@5")}
                                      for k, v in meta.get("evaluation", {}).items()}}))
+    return 0
+
+
+def _as(args: argparse.Namespace) -> int:
+    from mrg_pipeline.methods.as_ import SIDECAR, fit
+
+    if args.arnet is not None and not args.arnet.is_file():
+        raise MrgError(f"--arnet {args.arnet}: no such file")
+    out = args.out or SIDECAR
+    if out.suffix != ".json":
+        raise MrgError(f"--out must name a .json file for as, got {out}")
+    meta = fit(args.data, out, images=args.max_images or 200, eval_dirs=args.eval_data, arnet_checkpoint=args.arnet,
+               progress=not args.quiet)
+    print(json.dumps({"out": str(out), "threshold": round(meta["threshold"], 4), "fit": meta["threshold_fit"],
+                      "evaluation": {k: {c: v.get(c) for c in ("RR@1", "RR@5")} for k, v in meta.get("evaluation", {}).items()}}))
     return 0
 
 

@@ -33,8 +33,13 @@ except their parts. Here:
    same way; contain of a handled tool can fire).
 4. **Score**: ``s_i · s_j · sqrt(f_s · f_o)``, with ``s`` the detections' objectness, ``f_s`` the
    fraction of the subject's segmented (non-background) pixels in its relation part, ``f_o`` the
-   fraction of the object's in its compatible part. Triplet NMS as AR-Net's. The rule itself is
-   the decision, so the MRG threshold is 0 (every edge the rule gives is in the MRG).
+   fraction of the object's in its compatible part. Triplet NMS as AR-Net's.
+5. **Threshold**: as for AR-Net and DKG, the MRG (the edges task recognition uses) is the edges
+   scoring at least τ, chosen on training images (F1 of relationship detection,
+   :func:`mrg_pipeline.models.eval.choose_threshold`) by ``mrg-train as --data DIR`` and stored in
+   ``models/checkpoints/as.json`` with the hashes of the AR-Net and AffNet checkpoints it was
+   fitted with. When that file is absent, or was fitted with other checkpoints, τ = 0 (every
+   edge the rule gives is in the MRG) and :attr:`ASMethod.threshold_source` says so.
 
 The affordance stage's part masks are the same AffNet masks (``affordance_method`` =
 ``affnet@<hash>``). No ground truth is used; a missing AR-Net or segmenter checkpoint makes the
@@ -43,8 +48,10 @@ method unavailable with a one-line error.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import torch
@@ -53,6 +60,8 @@ from mrg_pipeline.stages.affordance import SUBJECT_PARTS, PartMask, subject_affo
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph, GraphEdge, GraphNode, Relation
 
 MIN_PIXELS = 20
+SCHEMA = "mrg-as/1"
+SIDECAR = Path(__file__).resolve().parents[1] / "models" / "checkpoints" / "as.json"
 
 #: The parts an object needs to be the object of a relation (any of them, ``MIN_PIXELS`` at least).
 OBJECT_PARTS: dict[Relation, tuple[str, ...]] = {
@@ -137,7 +146,7 @@ class ASMethod:
         self.affordance_checkpoint = self.segmenter.checkpoint
         self.affordance_method = f"affnet@{self.affordance_checkpoint}"
         self.checkpoint = str(self.meta["hash"])  # the boxes' AR-Net; the segmenter's is in affordance_method
-        self.threshold = 0.0
+        self.threshold, self.threshold_source = fitted_threshold(self.checkpoint, self.affordance_checkpoint)
 
     def detect(self, capture: Capture) -> tuple[list[Box], list[float]]:
         h, w = capture.rgb.shape[:2]
@@ -149,7 +158,70 @@ class ASMethod:
     def build_mrg(self, capture: Capture) -> Graph:
         boxes, scores = self.detect(capture)
         masks = self.segmenter.segment_many(capture, boxes) if boxes else []
-        return as_graph(boxes, scores, masks, self.checkpoint, self.net.cfg.triplet_nms_iou)
+        g = as_graph(boxes, scores, masks, self.checkpoint, self.net.cfg.triplet_nms_iou)
+        return dataclasses.replace(g, threshold=self.threshold)
 
     def segment(self, capture: Capture, box: Box) -> PartMask:
         return self.segmenter.segment(capture, box)
+
+
+def fitted_threshold(arnet_hash: str, affnet_hash: str, path: Path = SIDECAR) -> tuple[float, str]:
+    """``(τ, where it came from)``: the fitted τ of ``path`` when it was fitted with these
+    checkpoints, else ``0.0``."""
+    if not path.is_file():
+        return 0.0, f"{path.name} absent: τ = 0"
+    try:
+        meta = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return 0.0, f"{path.name} is not valid JSON: τ = 0"
+    if meta.get("schema") != SCHEMA or meta.get("arnet_sha256") != arnet_hash or meta.get("affnet_sha256") != affnet_hash:
+        return 0.0, f"{path.name} was fitted with other checkpoints: τ = 0"
+    return float(meta["threshold"]), f"{path.name} (fitted on {meta.get('images')} training images)"
+
+
+def _records_graphs(method: "ASMethod", records, progress: bool, desc: str):
+    from tqdm import tqdm
+
+    from mrg_pipeline.models.affnet_eval import capture_from_record
+    from mrg_pipeline.models.affnet_train import read_depth_m
+    from mrg_pipeline.models.data import read_rgb
+    from mrg_pipeline.scoring.matching import image_from_graphs
+
+    out = []
+    for r in tqdm(records, desc=desc, unit="img", disable=not progress):
+        ann = r.annotation
+        cap = capture_from_record(r, read_rgb(r.image_path), read_depth_m(r.image_path.parent.parent / ann["files"]["depth"]))
+        out.append(image_from_graphs(r.gt_graph(), method.build_mrg(cap)))
+    return out
+
+
+def fit(data_dir: str | Path, out: str | Path = SIDECAR, images: int = 200, eval_dirs: Sequence[str | Path] = (),
+        arnet_checkpoint: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
+    """Choose τ on the first ``images`` training images and write ``out`` (JSON); with ``eval_dirs``,
+    also Table II (PR/RR@1,5) on each dataset."""
+    import time
+
+    from mrg_pipeline.models.checkpoint import _atomic_json
+    from mrg_pipeline.models.data import load_dataset
+    from mrg_pipeline.models.eval import choose_threshold, table_metrics
+
+    data = load_dataset(data_dir, limit=images or None)
+    method = ASMethod(arnet_checkpoint)
+    t0 = time.perf_counter()
+    fitted = _records_graphs(method, data.records, progress, "as threshold")
+    tau, prf = choose_threshold(fitted)
+    meta: dict[str, Any] = {"schema": SCHEMA, "threshold": tau, "threshold_fit": prf, "images": len(data.records),
+                            "data": str(data_dir), "data_hash": data.data_hash, "arnet_sha256": method.checkpoint,
+                            "affnet_sha256": method.affordance_checkpoint, "train_subset": table_metrics(fitted),
+                            "seconds": time.perf_counter() - t0, "min_pixels": MIN_PIXELS,
+                            "rule": {r.label: {"subject": list(SUBJECT_PARTS[r]), "object": list(OBJECT_PARTS[r]),
+                                               "object_excluded": list(OBJECT_EXCLUDED.get(r, ()))} for r in Relation}}
+    out = Path(out)
+    _atomic_json(out, meta)
+    for d in eval_dirs:
+        ds = load_dataset(d)
+        split = str(ds.index.get("split"))
+        meta.setdefault("evaluation", {})[split] = {"data": str(d), "data_hash": ds.data_hash,
+                                                    **table_metrics(_records_graphs(method, ds.records, progress, f"as {split}"))}
+        _atomic_json(out, meta)
+    return meta
