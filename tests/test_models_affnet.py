@@ -351,6 +351,13 @@ def demo():
     return world, cap, gt
 
 
+def _gt_masks(gt, indices):
+    from mrg_pipeline.methods.oracle import OracleMethod
+
+    oracle = OracleMethod(gt)
+    return [oracle.segment(None, gt.boxes[i]) for i in indices]
+
+
 def test_shipped_segmenter_finds_the_demo_spoons_handle(demo):
     from mrg_pipeline.methods.arnet import load_segmenter
 
@@ -364,10 +371,10 @@ def test_shipped_segmenter_finds_the_demo_spoons_handle(demo):
     assert np.min(np.linalg.norm(handle - np.array(pts.grasp_point), axis=1)) < 0.006
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the predicted contain/pour region of the demo bowl includes pixels that "
-                   "lift to the table 9 cm behind it (x min 0.211 m vs 0.302 m with GT parts), so the effect point, the "
-                   "centre of the region's horizontal bounding box, is 0.70 opening radii off the bowl's centre")
 def test_shipped_segmenter_effect_point_is_the_bowls_middle(demo):
+    # The predicted contain/pour region of the demo bowl reaches past its silhouette onto pixels
+    # whose depth is the table 9 cm behind it; uncut, they put the effect point 0.70 opening radii
+    # (45 mm) off the bowl's centre and the radius at 112 mm. Cut at depth edges: 1.0 mm, 67 mm.
     from mrg_pipeline.methods.arnet import load_segmenter
 
     world, cap, gt = demo
@@ -375,3 +382,5 @@ def test_shipped_segmenter_effect_point_is_the_bowls_middle(demo):
     pts = affordance_points(Relation.SCOOP, sub, obj, cap)
     bowl = world.objects[1]
     assert np.linalg.norm(np.array(pts.effect_point[:2]) - bowl.entity.get_pose().p[:2]) < 0.2 * bowl.model.opening_radius
+    oracle = affordance_points(Relation.SCOOP, *(_gt_masks(gt, [0, 1])), cap)
+    assert pts.target_radius == pytest.approx(oracle.target_radius, abs=0.005)

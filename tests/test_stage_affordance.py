@@ -10,9 +10,10 @@ from mrg_pipeline.scene.instantiate import instantiate
 from mrg_pipeline.scene.spec import load_scene
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.world import World
-from mrg_pipeline.stages.affordance import AffordanceError, affordance_points, region_point
+from mrg_pipeline.stages.affordance import (EFFECT_KEEP_FRACTION, AffordanceError, PartMask, affordance_points,
+                                            depth_connected, region_point)
 from mrg_pipeline.stages.capture import capture
-from mrg_pipeline.types import Relation
+from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
 def test_region_middles_by_hand():
@@ -89,3 +90,58 @@ def test_contain_grasps_the_item_and_targets_the_container(demo):
     apple = world.objects[4].entity.get_pose().p
     assert np.linalg.norm(np.array(pts.grasp_point[:2]) - apple[:2]) < 0.04
     assert pts.grasped == "object" and pts.effect_part == "contain"
+
+
+def _down_capture(depth: np.ndarray) -> Capture:
+    """A camera 1 m above the table looking straight down (optical z = −world z), f = 500 px."""
+    h, w = depth.shape
+    return Capture(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32), CameraIntrinsics(w, h, 500.0, 500.0, w / 2, h / 2),
+                   Pose((0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.0)), 0)
+
+
+def test_depth_connected_drops_pieces_past_a_depth_edge():
+    depth = np.full((40, 60), 1.0)
+    region = np.zeros((40, 60), bool)
+    region[10:30, 10:30] = True  # 400 px on the table
+    region[10:25, 30] = True  # a 1-px strip of 15 px (3.75 % of the block) 9 cm behind it
+    depth[:, 30] = 1.09
+    region[2:5, 40:43] = True  # a 9-px speck apart from the block, at its depth (2.25 %)
+    region[10:30, 45:47] = True  # a 40-px piece apart from the block (10 %): kept
+    depth[10:30, 12] = 1.015  # a 15 mm step inside the block: still one piece
+    mask = PartMask(Box(0, 0, 59, 39), np.zeros((40, 60), np.uint8))
+    assert 0.0375 < EFFECT_KEEP_FRACTION < 0.1
+    kept = depth_connected(mask, region, _down_capture(depth))
+    expected = np.zeros_like(region)
+    expected[10:30, 10:30] = True
+    expected[10:30, 45:47] = True
+    assert np.array_equal(kept, expected)
+    # with a 10 cm step the strip joins the block; a pixel without depth is never kept
+    assert depth_connected(mask, region, _down_capture(depth), step=0.1)[10:25, 30].all()
+    depth[15, 15] = 0.0
+    assert not depth_connected(mask, region, _down_capture(depth))[15, 15]
+
+
+def test_pixels_past_a_learned_masks_silhouette_do_not_move_the_effect_point():
+    # a tool (grasp handle, scoop head) and a flat "bowl" whose contain region is 24×24 px on
+    # the table; a learned mask adds a 1-px strip at the bowl's right edge whose depth is the
+    # floor 9 cm behind: lifted, it lies 3 cm beyond the bowl and would stretch its bounding box
+    a = {name: i for i, name in enumerate(AFFORDANCES)}
+    depth = np.full((240, 400), 1.0)
+    tool = np.zeros((20, 60), np.uint8)
+    tool[8:12, 2:40] = a["grasp"]
+    tool[5:15, 40:58] = a["scoop"]
+    sub = PartMask(Box(20, 20, 79, 39), tool)
+    bowl = np.zeros((30, 30), np.uint8)
+    bowl[3:27, 3:27] = a["contain"]
+    clean = PartMask(Box(300, 100, 329, 129), bowl)
+    stray = bowl.copy()
+    stray[3:27, 27] = a["contain"]
+    depth[100:130, 327] = 1.09
+    cap = _down_capture(depth)
+    ref = affordance_points(Relation.SCOOP, sub, clean, cap)
+    got = affordance_points(Relation.SCOOP, sub, PartMask(clean.box, stray), cap)
+    assert got.effect_point == pytest.approx(ref.effect_point, abs=1e-9)
+    assert got.target_radius == pytest.approx(ref.target_radius, abs=1e-9)
+    # the region's pixels u = 303..326 lift to |x| = (u − 200) / 500 m: centre 0.229 m, radius 23 mm
+    assert abs(ref.effect_point[0]) == pytest.approx(0.229, abs=1e-6)
+    assert ref.target_radius == pytest.approx(0.023, abs=1e-6)

@@ -29,6 +29,13 @@ points, in the image and in the world, using only the recorded depth and camera 
   mostly its far wall, so the 2-D middle of the region lifts to a point a few centimetres
   behind the opening's centre (6 cm on kitchen-demo's bowl); the rim's horizontal extent is
   seen almost whole and centres on the opening. ``effect_px`` is that point projected back.
+  The region is first cut at depth edges (:func:`depth_connected`): a learned mask reaches a
+  pixel or two past the object's silhouette, and those pixels' depth is the table or wall
+  behind it (up to 9 cm behind kitchen-demo's bowl), which would stretch the bounding box; only
+  the pieces of the region that are connected without a depth step of
+  :data:`EFFECT_DEPTH_STEP` or more, and at least :data:`EFFECT_KEEP_FRACTION` of the largest
+  such piece, are kept. A GT mask's region is almost always one piece (on the SMRD test sets
+  the GT masks' effect points move by 1.1, 4.4 and 0.8 mm at most: seen, intra, inter).
 * **Observed geometry** for the motion primitives: each object's top height above the table
   (99th percentile of its points' z); the target's floor (5th percentile of its effect
   region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
@@ -197,6 +204,45 @@ def _union(mask: PartMask, names: tuple[str, ...]) -> tuple[np.ndarray, str]:
     return np.isin(mask.labels, [AFFORDANCES.index(n) for n in present]), present[0]
 
 
+#: :func:`depth_connected`: neighbouring pixels whose depths differ by this much (m) or more are
+#: not connected (a depth edge), and pieces smaller than this fraction of the largest are dropped.
+EFFECT_DEPTH_STEP = 0.02
+EFFECT_KEEP_FRACTION = 0.05
+
+
+def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step: float = EFFECT_DEPTH_STEP,
+                    keep: float = EFFECT_KEEP_FRACTION) -> np.ndarray:
+    """The pixels of ``region`` (with depth) in its depth-connected pieces of at least ``keep`` ×
+    the largest one's size: pieces of the 8-connected graph whose edges join neighbouring pixels
+    of the region with depths differing by less than ``step``. Pixels past a learned mask's
+    silhouette, whose depth is the background's, fall into pieces of their own (module docstring)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    b = mask.box
+    d = capture.depth[int(b.y0):int(b.y0) + region.shape[0], int(b.x0):int(b.x0) + region.shape[1]].astype(float)
+    ok = region & (d > 0)
+    n = int(ok.sum())
+    if n < 2:
+        return ok
+    h, w = ok.shape
+    index = np.full((h, w), -1, np.int64)
+    index[ok] = np.arange(n)
+    rows, cols = [], []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = (slice(0, h - dy), slice(max(0, -dx), w - max(0, dx)))
+        c = (slice(dy, h), slice(max(0, dx), w - max(0, -dx)))
+        joined = ok[a] & ok[c] & (np.abs(d[a] - d[c]) < step)
+        rows.append(index[a][joined])
+        cols.append(index[c][joined])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    _, piece = connected_components(coo_matrix((np.ones(r.size), (r, c)), shape=(n, n)), directed=False)
+    sizes = np.bincount(piece)
+    out = np.zeros_like(ok)
+    out[ok] = sizes[piece] >= keep * sizes.max()
+    return out
+
+
 def project(point: np.ndarray, capture: Capture) -> tuple[float, float]:
     """The pixel (u, v) of a world point."""
     cam = np.linalg.inv(capture.camera_pose.matrix()) @ np.append(point, 1.0)
@@ -355,7 +401,7 @@ def affordance_points(
         if len(body):
             body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
     e_region, e_name = _union(target, EFFECT_PART[relation])
-    e_pts = _points(target, e_region, capture)
+    e_pts = _points(target, depth_connected(target, e_region, capture), capture)
     t_pts = _points(target, target.labels > 0, capture)
     if len(e_pts) == 0:
         raise AffordanceError("no depth reading under the target's effect region")
