@@ -220,6 +220,21 @@ def test_cut_edge_down_and_pressed_deep_enough() -> None:
     assert abs((m[:3, 3] - start) @ normal) < 1e-9 and (m[:3, 3] - start)[2] < 0
 
 
+def test_cut_scales_a_tilt_across_the_handle() -> None:
+    """A variant's tilt about tool y (across the handle) is scaled by CROSS_TILT_SCALE for the
+    cut's grasp (a 25° tilted pinch wedged a flat handle out); a tilt about x is kept."""
+    import dataclasses
+
+    from mrg_pipeline.motion.primitives.cut import CROSS_TILT_SCALE, near_blade_grasp
+
+    inputs = CASES[Relation.CUT]
+    for axis, scale in (("y", CROSS_TILT_SCALE), ("x", 1.0)):
+        v = GraspVariant(tilt_rad=math.radians(25.0), tilt_axis=axis)
+        descend = {w.name: w for w in waypoints(inputs, v)}["descend"].tool_pose.matrix()
+        want = grasp_frame(near_blade_grasp(inputs), dataclasses.replace(v, tilt_rad=scale * v.tilt_rad))
+        assert np.allclose(descend[:3, :3], want.r, atol=1e-9) and np.allclose(descend[:3, 3], want.p, atol=1e-9)
+
+
 def test_scoop_dips_to_the_floor_and_wipe_presses_the_surface() -> None:
     for rel, name in ((Relation.SCOOP, "dip"), (Relation.WIPE, "press")):
         inputs = CASES[rel]
