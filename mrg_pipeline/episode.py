@@ -7,7 +7,13 @@ the episode (task not recognised, unreachable waypoint) marks the remaining stag
 ``"skipped"`` and the outcome says why.
 
 Validation and scene instantiation happen before the episode file is opened, so a bad spec
-leaves no file behind. Once the file is open, an exception or Ctrl-C closes it as a readable
+leaves no file behind. So does loading a learned method (every method but the oracle, which
+needs the capture's ground truth): its checkpoint hashes go into the ``episode`` record's
+``checkpoints`` (:func:`method_checkpoints`: ``{"arnet": <AR-Net hash>, "affnet": <AffNet
+hash>}`` for ``arnet``), and a foreign checkpoint is an error before any file exists; a method
+that is unavailable (no checkpoint) is recorded as such by the mrg stage. The ``episode``
+record also holds the affordance stage's ``point_choice`` (:data:`POINT_CHOICES`), which a
+re-run (``--from-episode``) keeps unless told otherwise. Once the file is open, an exception or Ctrl-C closes it as a readable
 file whose ``result`` record says ``interrupted`` (or ``failed``).
 """
 
@@ -35,7 +41,7 @@ from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.robot_description import build_urdf
 from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World
-from mrg_pipeline.stages.affordance import AffordanceError, affordance_points
+from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, affordance_points
 from mrg_pipeline.stages.capture import capture, sense
 from mrg_pipeline.stages.execute import execute
 from mrg_pipeline.stages.motion import plan_motion
@@ -63,6 +69,19 @@ class EpisodeResult:
     recorder_wall_s: float
     total_wall_s: float
     status: str
+
+
+def method_checkpoints(method) -> dict[str, str]:
+    """The checkpoint hashes a loaded method runs with, by model: its own checkpoint under its
+    name (``arnet``: AR-Net's), and the AffNet segmenter's under ``affnet`` when its
+    ``affordance_method`` is ``affnet@<hash>``; empty for the oracle."""
+    out: dict[str, str] = {}
+    if getattr(method, "checkpoint", ""):
+        out[method.name] = str(method.checkpoint)
+    aff = str(getattr(method, "affordance_method", ""))
+    if aff.startswith("affnet@"):
+        out["affnet"] = aff[len("affnet@"):]
+    return out
 
 
 def git_revision() -> str:
@@ -133,9 +152,13 @@ class _Episode:
     """One run: the state the stages hand on, and one method per stage."""
 
     def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder,
-                 variant: str | None = None, checkpoint: str | None = None, reuse=None):
+                 variant: str | None = None, checkpoint: str | None = None, reuse=None, loaded=None,
+                 point_choice: str = "centroid"):
         self.spec, self.method_name, self.physics, self.criteria, self.rec = spec, method, physics, criteria, rec
         self.variant, self.checkpoint = variant, checkpoint
+        #: The method loaded before the file was opened (None: the oracle, or unavailable).
+        self.loaded = loaded
+        self.point_choice = point_choice
         #: A re-run from a recorded episode (mrg_pipeline.bench.restage.Reuse): it records the
         #: parent's stages before the chosen one and hands on their outputs; None for a fresh run.
         self.reuse = reuse
@@ -170,7 +193,8 @@ class _Episode:
         # ---- mrg
         t0 = time.perf_counter()
         try:
-            method = make_method(self.method_name, ground_truth=gt, variant=self.variant, checkpoint=self.checkpoint)
+            method = self.loaded or make_method(self.method_name, ground_truth=gt, variant=self.variant,
+                                                checkpoint=self.checkpoint)
         except MethodUnavailable as err:
             if "mrg" not in reused:  # a re-run from a later stage copied the parent's /task
                 rec(topics.TASK, lambda: encode.task_msg(request, TASK_IOU), ts)
@@ -199,11 +223,12 @@ class _Episode:
         # ---- affordance
         t0 = time.perf_counter()
         if "affordance" in reused:  # recorded by reuse.restore; the points from its recorded masks
-            points = reuse.affordance_points(cap)
+            points = reuse.affordance_points(cap, self.point_choice)
             remaining.pop(0)
         else:
             try:
-                points = affordance_points(scene.task.relation, method.segment(cap, recog.subject_box), method.segment(cap, recog.object_box), cap)
+                points = affordance_points(scene.task.relation, method.segment(cap, recog.subject_box),
+                                           method.segment(cap, recog.object_box), cap, self.point_choice)
             except AffordanceError as err:
                 rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
                 end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),
@@ -300,21 +325,33 @@ def run_episode(
     variant: str | None = None,
     checkpoint: str | None = None,
     reuse=None,
+    point_choice: str = "centroid",
 ) -> EpisodeResult:
     """Run one episode of ``spec`` with ``method`` and write it to ``out`` (``.mcap``).
 
     ``reuse`` (:class:`mrg_pipeline.bench.restage.Reuse`): re-run from a stage of a recorded
-    episode, its earlier stages copied and its parent named in the ``episode`` record."""
-    if method not in METHODS:
-        from mrg_pipeline.errors import UnknownNameError
+    episode, its earlier stages copied and its parent named in the ``episode`` record.
+    ``point_choice``: the grasp point's "middle" of the affordance stage (:data:`POINT_CHOICES`;
+    the paper's centroid by default), recorded in the ``episode`` record."""
+    from mrg_pipeline.errors import UnknownNameError
 
+    if method not in METHODS:
         raise UnknownNameError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    if point_choice not in POINT_CHOICES:
+        raise UnknownNameError(f"unknown point choice {point_choice!r} (known: {', '.join(POINT_CHOICES)})")
     t_start = time.perf_counter()
     criteria = criteria or load_criteria()
     scene = instantiate(spec)  # validation errors surface here, before any file exists
     scene_wall = time.perf_counter() - t_start
+    loaded = None
+    if method != "oracle":  # the oracle needs the capture's GT; the others load now (their hashes are recorded)
+        try:
+            loaded = make_method(method, ground_truth=None, variant=variant, checkpoint=checkpoint)
+        except MethodUnavailable:
+            pass  # recorded as "not available" by the mrg stage
     info = EpisodeInfo(episode_id=out.stem, scene=spec.name, split=spec.split, method=method, seed=spec.seed,
-                       parent_id=reuse.parent_id if reuse is not None else "")
+                       parent_id=reuse.parent_id if reuse is not None else "",
+                       checkpoints=method_checkpoints(loaded) if loaded is not None else {})
     meta = {
         "episode_id": info.episode_id,
         "parent_id": info.parent_id,
@@ -325,7 +362,8 @@ def run_episode(
         "task": str(scene.task),
         "package_version": __version__,
         "git_revision": git_revision(),
-        "checkpoints": "",
+        "checkpoints": dict(info.checkpoints),
+        "point_choice": point_choice,
         "criteria": criteria.source,
         "schema_version": topics.SCHEMA_VERSION,
         "physics": f"dt={physics.timestep:.6g}s pos_iters={physics.position_iterations} vel_iters={physics.velocity_iterations}",
@@ -335,7 +373,7 @@ def run_episode(
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out, meta)
     rec = _Recorder(writer, progress or (lambda stage, status, wall: None))
-    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint, reuse)
+    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint, reuse, loaded, point_choice)
     with writer:
         episode.run(scene, scene_wall)
         o = episode.outcome

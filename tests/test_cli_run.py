@@ -47,3 +47,29 @@ def test_dry_run_prints_objects_and_gt_mrg(capsys):
     out = capsys.readouterr().out
     assert "spoon_1 --scoop--> bowl_1  <- task" in out
     assert "knife_1 --cut--> apple_1" in out
+
+
+@pytest.mark.slow
+def test_point_choice_is_recorded_and_kept_by_a_rerun(tmp_path, monkeypatch, capsys):
+    import mrg_pipeline.episode as episode
+    from mrg_pipeline.record.reader import EpisodeReader
+    from mrg_pipeline.types import Graph
+
+    class Empty:  # a learned-looking method whose MRG is empty: each episode ends at recognition
+        name, variant, checkpoint, affordance_method = "arnet", "att+ct", "sha256:aa", "affnet@sha256:bb"
+
+        def build_mrg(self, capture):
+            return Graph((), (), method="arnet", checkpoint=self.checkpoint, threshold=0.5)
+
+    monkeypatch.setattr(episode, "make_method", lambda *a, **k: Empty())
+    parent, kept, other = (tmp_path / f"{n}.mcap" for n in ("parent", "kept", "other"))
+    assert main(["--scene", "kitchen-demo", "--point-choice", "peak", "--out", str(parent), "--quiet"]) == 0
+    assert main(["--from-episode", str(parent), "--from-stage", "mrg", "--out", str(kept), "--quiet"]) == 0
+    assert main(["--from-episode", str(parent), "--from-stage", "mrg", "--point-choice", "medoid",
+                 "--out", str(other), "--quiet"]) == 0
+    assert [EpisodeReader(p).episode["point_choice"] for p in (parent, kept, other)] == ["peak", "peak", "medoid"]
+    assert EpisodeReader(kept).episode["parent_id"] == "parent"
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as bad:  # argparse's usage error
+        main(["--scene", "kitchen-demo", "--point-choice", "mode", "--out", str(tmp_path / "x")])
+    assert bad.value.code == 2 and "invalid choice: 'mode'" in capsys.readouterr().err

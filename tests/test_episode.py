@@ -125,3 +125,57 @@ def test_rerun_checks_converts_and_verifies_a_real_episode(two_runs, tmp_path):
     rrd = tmp_path / "x.rrd"
     run_rerun("mcap", "convert", str(two_runs[0].path), "-o", str(rrd))
     run_rerun("rrd", "verify", str(rrd))
+
+
+class _StubMethod:
+    """A learned-looking method whose MRG is empty: the episode ends at recognition (no physics)."""
+
+    name, variant = "arnet", "att+ct"
+    checkpoint = "sha256:aa"
+    affordance_method = "affnet@sha256:bb"
+
+    def build_mrg(self, capture):
+        from mrg_pipeline.types import Graph
+
+        return Graph((), (), method="arnet", checkpoint=self.checkpoint, threshold=0.5)
+
+
+def test_method_checkpoints_name_the_arnet_and_affnet_hashes():
+    import json as _json
+
+    from mrg_pipeline.episode import method_checkpoints
+    from mrg_pipeline.methods import make_method
+    from mrg_pipeline.methods.arnet import default_checkpoint
+    from mrg_pipeline.models.affnet import default_checkpoint as affnet_checkpoint
+    from mrg_pipeline.models.checkpoint import sidecar
+
+    arnet = make_method("arnet")
+    assert method_checkpoints(arnet) == {
+        "arnet": _json.loads(sidecar(default_checkpoint()).read_text())["sha256"],
+        "affnet": _json.loads(sidecar(affnet_checkpoint()).read_text())["sha256"]}
+    assert method_checkpoints(_StubMethod()) == {"arnet": "sha256:aa", "affnet": "sha256:bb"}
+
+    class Oracle:
+        name, checkpoint, affordance_method = "oracle", "", "gt-parts"
+
+    assert method_checkpoints(Oracle()) == {}
+
+
+def test_episode_record_holds_the_checkpoints_and_point_choice(tmp_path, monkeypatch):
+    import json as _json
+
+    import mrg_pipeline.episode as episode
+    from mrg_pipeline.errors import UnknownNameError
+
+    made = []
+    monkeypatch.setattr(episode, "make_method", lambda *a, **k: made.append(k) or _StubMethod())
+    spec = load_scene("kitchen-demo")
+    with pytest.raises(UnknownNameError, match="unknown point choice 'mode'"):
+        run_episode(spec, "arnet", tmp_path / "bad.mcap", point_choice="mode")
+    assert not any(tmp_path.iterdir())
+    result = run_episode(spec, "arnet", tmp_path / "ep.mcap", point_choice="medoid")
+    ep = EpisodeReader(result.path).episode
+    assert ep["point_choice"] == "medoid"
+    assert _json.loads(ep["checkpoints"]) == {"arnet": "sha256:aa", "affnet": "sha256:bb"}
+    assert made == [{"ground_truth": None, "variant": None, "checkpoint": None}]  # loaded once, before the file
+    assert result.outcome is not None and result.outcome.failure_reason == "not recognised"

@@ -31,6 +31,9 @@ What is reused, and how:
   recomputed from them and the reused capture (the recorded message does not hold every
   quantity the primitives use) and must agree with the recorded points within
   :data:`POINT_TOL_M`.
+* **the point choice** of the affordance stage (the ``episode`` record's ``point_choice``;
+  ``centroid`` for files recorded before it was recorded) is the parent's unless another is
+  given; from ``motion`` the recorded points are kept, so another one is an error.
 * **the parent**: the new ``episode`` record holds ``parent_id`` (OLD's episode id),
   ``parent_path``, ``parent_sha256`` (of OLD's bytes) and ``from_stage``.
 
@@ -357,13 +360,13 @@ class Reuse:
             rec.event(st, REUSED, int(ev.start_ns), int(ev.end_ns), wall if st == "capture" else 0.0, note)
         return cap, self.rebuilt.gt, self.rebuilt.world
 
-    def affordance_points(self, cap: Capture) -> Any:
+    def affordance_points(self, cap: Capture, choice: str = "centroid") -> Any:
         """From ``motion``: the points of the recorded masks (checked against the recorded ones)."""
         from mrg_pipeline.stages.affordance import affordance_points
 
         subject, obj = recorded_masks(self.parent.affordance)
         relation = self.rebuilt.world.scene.task.relation
-        points = affordance_points(relation, subject, obj, cap)
+        points = affordance_points(relation, subject, obj, cap, choice)
         recorded = {o.role: o for o in self.parent.affordance.objects}
         grasp_role = points.grasped
         effect_role = "object" if grasp_role == "subject" else "subject"
@@ -377,9 +380,10 @@ class Reuse:
 
 
 def rerun_episode(old: Path, stage: str, out: Path, method: str | None = None, variant: str | None = None,
-                  checkpoint: str | None = None, progress: Callable[[str, str, float], None] | None = None):
+                  checkpoint: str | None = None, progress: Callable[[str, str, float], None] | None = None,
+                  point_choice: str | None = None):
     """Re-run OLD from ``stage`` into ``out``; see the module docstring. Returns the
-    :class:`~mrg_pipeline.episode.EpisodeResult`."""
+    :class:`~mrg_pipeline.episode.EpisodeResult`. ``point_choice``: None keeps OLD's."""
     from mrg_pipeline.episode import run_episode
     from mrg_pipeline.scene.instantiate import instantiate
     from mrg_pipeline.scene.spec import parse_scene
@@ -387,6 +391,12 @@ def rerun_episode(old: Path, stage: str, out: Path, method: str | None = None, v
 
     parent = read_parent(old, stage, method)
     method = method or parent.episode.get("method", "")
+    recorded_choice = parent.episode.get("point_choice") or "centroid"  # older files: the only choice then
+    if stage == "motion" and point_choice is not None and point_choice != recorded_choice:
+        raise RestageError(f"{old}: from --from-stage motion its recorded affordance points (point choice "
+                           f"{recorded_choice!r}) are kept, so the point choice cannot be {point_choice!r}; "
+                           "use --from-stage affordance")
+    point_choice = point_choice or recorded_choice
     try:
         spec = parse_scene(yaml.safe_load(parent.spec_yaml), source=f"{old}:/scene")
     except yaml.YAMLError as err:
@@ -397,4 +407,4 @@ def rerun_episode(old: Path, stage: str, out: Path, method: str | None = None, v
     rebuilt = rebuild_world(parent, instantiate(spec), physics)
     reuse = Reuse(parent, stage, rebuilt)
     return run_episode(spec, method, Path(out), progress=progress, physics=physics, variant=variant,
-                       checkpoint=checkpoint, reuse=reuse)
+                       checkpoint=checkpoint, reuse=reuse, point_choice=point_choice)

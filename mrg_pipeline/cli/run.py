@@ -16,7 +16,7 @@ DEFAULT_SCENE = "kitchen-demo"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from mrg_pipeline.episode import METHODS
+    from mrg_pipeline.episode import METHODS, POINT_CHOICES
 
     p = argparse.ArgumentParser(
         prog="mrg-run",
@@ -31,6 +31,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default=None, help=f"MRG method: {', '.join(METHODS)} (default: arnet; with --from-episode: OLD's)")
     p.add_argument("--variant", choices=("base", "att", "ct", "att+ct"), help="AR-Net variant (default att+ct)")
     p.add_argument("--checkpoint", help="AR-Net checkpoint (.safetensors; default: the shipped one of the variant)")
+    p.add_argument("--point-choice", choices=POINT_CHOICES, default=None,
+                   help="the grasp point's 'middle' of the grasp region: centroid (the paper's midpoint), medoid or "
+                        "peak (distance-transform maximum); default centroid, with --from-episode OLD's; recorded in "
+                        "the episode record")
     p.add_argument("--seed", type=int, help="override the scene's seed (objects, placement, task, camera jitter)")
     p.add_argument("--task", help="override the task: auto, REL (e.g. scoop) or REL:SUBJECT:OBJECT (object indices)")
     p.add_argument("--out", type=Path, help="output .mcap file or directory (default: episodes/runs/<scene>/)")
@@ -97,7 +101,8 @@ def _body(argv: Sequence[str] | None) -> int:
             print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
 
     try:
-        result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint)
+        result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint,
+                             point_choice=args.point_choice or "centroid")
     except KeyboardInterrupt:
         print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
         return 130
@@ -147,7 +152,7 @@ def _from_episode(args: argparse.Namespace) -> int:
 
     try:
         result = rerun_episode(old, args.from_stage, out, method=method, variant=args.variant,
-                               checkpoint=args.checkpoint, progress=progress)
+                               checkpoint=args.checkpoint, progress=progress, point_choice=args.point_choice)
     except KeyboardInterrupt:
         print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
         return 130
