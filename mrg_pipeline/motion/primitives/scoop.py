@@ -18,7 +18,12 @@ turned so that its tip points from the opening's centre toward them (or up to ±
 along the floor until the tip is :data:`PUSH_PAST` beyond their centroid, then :data:`RIDE`
 further rising at :data:`RIDE_SLOPE` (up the floor's rounded edge), levelled about its tip to
 the flattest pitch at which the tool still clears the rim and a conservative wall (raising the
-tip so the head's bottom stays above the floor), lifted straight out, levelled, and held 1 s.
+tip so the head's bottom stays above the floor), then climbs the wall (:data:`CLIMB_STEPS`
+straight steps): the tip follows a rounded wall, a quarter ellipse from where the ride ended to
+the opening's radius at the rim, up to :data:`CLIMB_TOP` of the wall's height while the pitch
+falls to :data:`CLIMB_PITCH` (the beads heaped against the wall stay pinned between it and the
+head while the head levels under them: a bowl's, pot's or wok's wall is steepest at the rim),
+is lifted straight out, levelled, and held 1 s.
 The pitch and the run-up are the flattest and longest for which sample points of the head and
 handle stay inside the opening (the head's front half) or inside the cone from the floor's
 edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
@@ -98,6 +103,13 @@ WALL_CLEARANCE = 0.004
 LEVEL_RAISE = 0.002
 #: The floor reaches at least this fraction of the opening's radius, or the contents.
 FLOOR_RADIUS = 0.3
+#: The climb up the wall after the level (module docstring): in how many straight steps, to
+#: what fraction of the wall's height, ending at what tip-down pitch (rad; the pitch falls
+#: linearly from the level's), and how far in from the wall the head is lifted out (m).
+CLIMB_STEPS = 4
+CLIMB_TOP = 0.8
+CLIMB_PITCH = 0.0
+CLIMB_OUT_IN = 0.02
 #: Default tip distance of an unobserved head (m).
 DEFAULT_TIP = 0.025
 
@@ -224,7 +236,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     z_mid = floor + PUSH_CLEARANCE + 0.5 * LEVEL_RAISE + _below_tip(theta_mid, h, ell)
     above = rim + 0.03 + _below_tip(theta_in, h, ell)
     out_z = rim + 0.04 + _below_tip(0.0, h, ell)
-    return grasp_phase(inputs, g, lift) + [
+    wps = grasp_phase(inputs, g, lift) + [
         Waypoint("transport", carry(g, yaw, f0, np.array([start[0], start[1], max(lift + f0[2], above + 0.03)]))),
         Waypoint("over", pose(start, above, theta_in)),
         Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
@@ -232,6 +244,24 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         Waypoint("ride", pose(ride, z_ride, theta_in), linear=True, contact=True),
         Waypoint("tuck", pose(ride, max(z_ride, z_mid), theta_mid), linear=True, contact=True),
         Waypoint("level", pose(ride, max(z_ride, z_lv), theta_lv), linear=True, contact=True),
-        Waypoint("scoop_up", pose(end, max(z_lv, rim + 0.03 + _below_tip(theta_lv, h, ell)), theta_lv), linear=True),
-        Waypoint("scoop_lift", pose(end, out_z, 0.0), dwell_s=1.0),
+    ]
+    # climb the wall: the tip follows a rounded wall (a quarter ellipse from where the ride
+    # ended to the rim's radius at the rim) up to CLIMB_TOP of the wall's height while the head
+    # levels, the beads pinned between the head and the wall; then up out of the target, a
+    # little in from the wall
+    z0 = max(z_ride, z_lv)
+    r0 = float(np.linalg.norm(ride - c))
+    dw = unit(ride - c, d)
+    top = floor + CLIMB_TOP * (rim - floor)
+    p_top, z_top, th_top = ride, z0, theta_lv
+    for k in range(1, CLIMB_STEPS + 1):
+        f = k / CLIMB_STEPS
+        z = z0 + (top - z0) * f
+        uu = min(max((z - z0) / max(rim - z0, 1e-3), 0.0), 1.0)
+        r = r0 + (R - r0) * math.sqrt(max(0.0, 1.0 - (1.0 - uu) ** 2))
+        p_top, z_top, th_top = c + max(r, r0) * dw, z, theta_lv + (CLIMB_PITCH - theta_lv) * f
+        wps.append(Waypoint(f"climb{k}", pose(p_top, z_top, th_top), linear=True, contact=True))
+    return wps + [
+        Waypoint("scoop_up", pose(p_top, max(z_top, rim + 0.02 + _below_tip(th_top, h, ell)), th_top), linear=True),
+        Waypoint("scoop_lift", pose(p_top - CLIMB_OUT_IN * dw, out_z + 0.01, 0.0), dwell_s=1.0),
     ]
