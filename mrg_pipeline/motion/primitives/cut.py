@@ -88,9 +88,13 @@ HAND_BOXES: tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, f
     ((-0.03, 0.03), (-0.01, 0.01), (-0.06, 0.01)),
 )
 #: Largest move of the handle grasp toward the blade (m) and the distance it keeps from the
-#: blade's heel (m: the fingers are 2 cm wide along the handle).
+#: blade's observed heel (m): half the fingers' 2 cm width along the handle, so the pads' edge
+#: stops at the heel. At 2 cm, paper-inter-11's cleaver (observed heel 2.6 cm from the grasp
+#: region's middle, pad friction 0.66) was moved only 6 mm and turned out of the pinch about
+#: the closing axis during the lift; at 1 cm it holds (9 mm drift) and the 12 paper cut scenes
+#: keep or gain (paper-seen-07 too: the blade lands 1 cm nearer its heel on the carrot).
 GRASP_SHIFT_MAX = 0.025
-HEEL_CLEARANCE = 0.02
+HEEL_CLEARANCE = 0.01
 #: Opening of the gripper around a handle before it closes (m): knife and cleaver handles are
 #: 17–25 mm wide, so 45 mm leaves ≥ 10 mm each side; fully open (96 mm), a finger tilted for a
 #: far grasp dips into the table, and a wide finger lands on the food or a neighbour.
