@@ -318,3 +318,24 @@ def test_contain_food_opens_narrow_and_tilted_grasp_keeps_the_fingers_off_the_ta
     assert math.acos(-m[2, 2]) == pytest.approx(FOOD_MAX_Y_TILT)  # the tilt clamped
     tips = [m[:3, 3] + s * 0.5 * width * m[:3, 0] + 0.01 * m[:3, 2] for s in (-1.0, 1.0)]
     assert min(t[2] for t in tips) >= FOOD_TIP_CLEARANCE - 1e-9
+
+
+def test_teapot_side_lip_alternatives_keep_the_approach_off_vertical() -> None:
+    from mrg_pipeline.motion.primitives import ACTION_VARIANTS
+    from mrg_pipeline.motion.primitives.base import shoulder_pinch
+
+    # a teapot (opening r 3.5 cm, body r 5.7 cm, 9 cm tall) held by its loop handle, poured into a wok
+    inputs = PrimitiveInputs(
+        Relation.POUR, (0.412, -0.093, 0.066), (-0.055, -0.195, 0.979), (0.361, 0.050, 0.089),
+        held_height=0.0914, target_height=0.089, target_floor_height=0.0055, target_opening_radius=0.090,
+        functional_offset=(-0.027, -0.097, 0.003), held_center=(0.400, -0.168, 0.0), held_opening_radius=0.0345,
+        held_body_radius=0.0573,
+    )
+    assert shoulder_pinch(inputs) and ACTION_VARIANTS[Relation.POUR] == 12
+
+    def approach_up(action: int) -> float:
+        wps = {w.name: w for w in waypoints(inputs, GraspVariant(action=action))}
+        return float(wps["tilt"].tool_pose.matrix()[2, 2])
+
+    assert approach_up(0) > 0.99  # over the lip opposite the pinch: straight up
+    assert approach_up(4) < 0.95 and approach_up(8) < 0.95  # over a lip turned ±45°

@@ -26,6 +26,7 @@ from mrg_pipeline.motion.primitives.base import (
     rim_opening_center,
     rim_pinch,
     rim_pinch_direction,
+    rot,
     shoulder_pinch,
     shoulder_pinch_direction,
     target_directions,
@@ -53,6 +54,14 @@ RIM_PINCH_ACTIONS = (3, 0, 1, 2)
 #: down onto the cup from above and behind, not along the table, where the joint move to a
 #: low pre-grasp swept the arm through a neighbouring pot.
 BODY_PRE_GRASP_RISE = 0.08
+#: Turn (about world z, rad) of the lip a teapot pours over in its alternative actions (4–11:
+#: either way) from the lip opposite its pinch: with the lip opposite, the approach ends
+#: pointing straight up and the upper wrist came within 2 mm of the table (paper-inter-10's
+#: teapot, 0.43 m from the base: no variant planned); turned −45° it planned and poured 65%
+#: of its beads into the wok (over the pinched lip instead, the finger inside the opening
+#: dammed them: 10%). The tilt's axis is then 45° off the
+#: pads' length, so part of the body's turning moment is taken by the pads' torsional friction.
+SHOULDER_SIDE_LIP = math.radians(-45.0)
 
 
 def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
@@ -65,7 +74,9 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
     turned about world z on the way (``yaw``) so that this lip faces the chosen direction: the
     tilt then turns it about a horizontal axis across the pads, never about the closing axis.
     A teapot (:func:`base.shoulder_pinch`) is pinched at its opening's wall likewise
-    (:func:`base.shoulder_pinch`) and tilted :data:`SHOULDER_POUR_ANGLE`."""
+    (:func:`base.shoulder_pinch`) and tilted :data:`SHOULDER_POUR_ANGLE`; its actions 4–11 pour
+    over a lip turned :data:`SHOULDER_SIDE_LIP` one way or the other from the opposite one
+    (other containers: actions 4–11 repeat 0–3)."""
     g = grasp_frame(inputs, variant)
     lift = lift_height(inputs)
     e = np.asarray(inputs.effect_point, float)
@@ -77,6 +88,11 @@ def pour(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> lis
         w = dirs[RIM_PINCH_ACTIONS[variant.action % 4]]
         f0 = rim_opening_center(inputs)
         w0 = -(shoulder_pinch_direction(inputs, variant) if shoulder_pinch(inputs) else rim_pinch_direction(inputs))
+        if shoulder_pinch(inputs) and variant.action >= 4:
+            # a teapot poured over its opposite lip ends with the approach pointing straight up
+            # (the pinch's lean plus the tilt, 185°), the wrist under the hand near the table:
+            # the alternatives pour over a lip turned SHOULDER_SIDE_LIP either way from it
+            w0 = rot(UP, SHOULDER_SIDE_LIP if (variant.action // 4) % 2 == 1 else -SHOULDER_SIDE_LIP) @ w0
         yaw = yaw_to(w0, w)
         lip0 = f0 + inputs.held_opening_radius * w0
     elif loop_handle(inputs):
