@@ -161,11 +161,14 @@ def downscale_episode(
 
 #: The scenes × methods of ``episodes/archive``: one scene per split, four task relations.
 ARCHIVE_SCENES = ("kitchen-demo", "paper-seen-06", "paper-intra-03", "paper-inter-08")
-ARCHIVE_METHODS = ("oracle", "arnet")
+ARCHIVE_METHODS = ("oracle", "arnet", "dkg", "as")
 
 
-def build_archive(out_dir: Path, scenes=ARCHIVE_SCENES, methods=ARCHIVE_METHODS) -> list[DownscaledEpisode]:
-    """Run every scene × method with ``mrg-run``'s runner and keep a downscaled copy of each."""
+def build_archive(out_dir: Path, scenes=ARCHIVE_SCENES, methods=ARCHIVE_METHODS,
+                  from_run: Path | None = None) -> list[DownscaledEpisode]:
+    """A downscaled copy of every scene × method episode. With ``from_run`` (a folder of
+    ``mrg-bench``/``mrg-run`` recordings named ``<scene>_<method>.mcap``) a complete recording
+    found there is copied; the others are run with ``mrg-run``'s runner first."""
     import tempfile
 
     from tqdm import tqdm
@@ -176,21 +179,25 @@ def build_archive(out_dir: Path, scenes=ARCHIVE_SCENES, methods=ARCHIVE_METHODS)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     with tempfile.TemporaryDirectory() as tmp:
-        for scene in tqdm([(s, m) for s in scenes for m in methods], desc="archive episodes"):
-            name = f"{scene[0]}_{scene[1]}"
-            full = run_episode(load_scene(scene[0]), scene[1], Path(tmp) / f"{name}.mcap").path
+        for scene, method in tqdm([(s, m) for s in scenes for m in methods], desc="archive episodes"):
+            name = f"{scene}_{method}"
+            full = from_run / f"{name}.mcap" if from_run is not None else None
+            if full is None or not full.is_file() or EpisodeReader(full).partial:
+                full = run_episode(load_scene(scene), method, Path(tmp) / f"{name}.mcap").path
             written.append(downscale_episode(full, out_dir / f"{name}.mcap"))
     return written
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m mrg_pipeline.scoring.sample_archive [--out episodes/archive]``."""
+    """``python -m mrg_pipeline.scoring.sample_archive [--out episodes/archive] [--from-run DIR]``."""
     import argparse
 
     p = argparse.ArgumentParser(description="Build the sample archive of small real episodes for mrg-score.")
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[2] / "episodes" / "archive")
+    p.add_argument("--from-run", type=Path, default=None,
+                   help="copy the recordings <scene>_<method>.mcap of this folder instead of re-running them")
     args = p.parse_args(argv)
-    for ep in build_archive(args.out):
+    for ep in build_archive(args.out, from_run=args.from_run):
         print(f"{ep.path.name}: {ep.size / 1024:.0f} KiB (from {ep.source_size / 1024:.0f} KiB)")
     return 0
 
