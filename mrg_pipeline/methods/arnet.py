@@ -41,18 +41,19 @@ def load_segmenter(path: str | Path | None = None):
     return AffordanceSegmenter.load(path)
 
 
-class ARNetMethod:
-    name = "arnet"
+class LearnedMethod:
+    """What the learned methods share: part masks from the AffNet segmenter on a box's crop
+    (``affordance_method`` = ``affnet@<hash>``), and an MRG from ``self.net.build_graph`` at
+    the checkpoint's threshold (a method whose graph is built otherwise overrides
+    :meth:`build_mrg`)."""
 
-    def __init__(self, variant: str = DEFAULT_VARIANT, checkpoint: str | Path | None = None,
-                 ground_truth: GroundTruth | None = None, affordance_checkpoint: str | Path | None = None) -> None:
-        """``ground_truth`` is accepted for the common factory signature and not used."""
+    net: torch.nn.Module
+    checkpoint: str
+    threshold: float
+
+    def _load_segmenter(self, affordance_checkpoint: str | Path | None) -> None:
         torch.set_num_threads(1)  # 20 ms a frame; two threads were 5–50× slower on a busy 2-core machine
         self.segmenter = load_segmenter(affordance_checkpoint)
-        self.net, self.meta = load_arnet(checkpoint or default_checkpoint(variant))
-        self.variant = str(self.meta.get("config", {}).get("variant", variant))
-        self.checkpoint = str(self.meta["hash"])
-        self.threshold = float(self.meta.get("threshold", 0.5))
         self.affordance_checkpoint = self.segmenter.checkpoint
         self.affordance_method = f"affnet@{self.affordance_checkpoint}"
 
@@ -62,3 +63,16 @@ class ARNetMethod:
 
     def segment(self, capture: Capture, box: Box) -> PartMask:
         return self.segmenter.segment(capture, box)
+
+
+class ARNetMethod(LearnedMethod):
+    name = "arnet"
+
+    def __init__(self, variant: str = DEFAULT_VARIANT, checkpoint: str | Path | None = None,
+                 ground_truth: GroundTruth | None = None, affordance_checkpoint: str | Path | None = None) -> None:
+        """``ground_truth`` is accepted for the common factory signature and not used."""
+        self._load_segmenter(affordance_checkpoint)
+        self.net, self.meta = load_arnet(checkpoint or default_checkpoint(variant))
+        self.variant = str(self.meta.get("config", {}).get("variant", variant))
+        self.checkpoint = str(self.meta["hash"])
+        self.threshold = float(self.meta.get("threshold", 0.5))

@@ -56,6 +56,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from mrg_pipeline.methods.arnet import LearnedMethod
 from mrg_pipeline.stages.affordance import SUBJECT_PARTS, PartMask, subject_affords
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph, GraphEdge, GraphNode, Relation
 
@@ -129,7 +130,7 @@ def as_graph(boxes: Sequence[Box], scores: Sequence[float], masks: Sequence[Part
     return Graph(nodes=nodes, edges=edges, method="as", checkpoint=checkpoint, threshold=0.0)
 
 
-class ASMethod:
+class ASMethod(LearnedMethod):
     name = "as"
     variant = ""
 
@@ -137,14 +138,11 @@ class ASMethod:
                  affordance_checkpoint: str | Path | None = None) -> None:
         """``checkpoint``: the AR-Net checkpoint whose detections give the boxes (default: the
         shipped att+ct); ``ground_truth`` is accepted for the common factory signature and not used."""
-        from mrg_pipeline.methods.arnet import default_checkpoint, load_segmenter
+        from mrg_pipeline.methods.arnet import default_checkpoint
         from mrg_pipeline.models.checkpoint import load_arnet
 
-        torch.set_num_threads(1)
-        self.segmenter = load_segmenter(affordance_checkpoint)
+        self._load_segmenter(affordance_checkpoint)
         self.net, self.meta = load_arnet(checkpoint or default_checkpoint())
-        self.affordance_checkpoint = self.segmenter.checkpoint
-        self.affordance_method = f"affnet@{self.affordance_checkpoint}"
         self.checkpoint = str(self.meta["hash"])  # the boxes' AR-Net; the segmenter's is in affordance_method
         self.threshold, self.threshold_source = fitted_threshold(self.checkpoint, self.affordance_checkpoint)
 
@@ -160,9 +158,6 @@ class ASMethod:
         masks = self.segmenter.segment_many(capture, boxes) if boxes else []
         g = as_graph(boxes, scores, masks, self.checkpoint, self.net.cfg.triplet_nms_iou)
         return dataclasses.replace(g, threshold=self.threshold)
-
-    def segment(self, capture: Capture, box: Box) -> PartMask:
-        return self.segmenter.segment(capture, box)
 
 
 def fitted_threshold(arnet_hash: str, affnet_hash: str, path: Path = SIDECAR) -> tuple[float, str]:

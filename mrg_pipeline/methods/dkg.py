@@ -23,10 +23,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import torch
-
-from mrg_pipeline.stages.affordance import PartMask
-from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
+from mrg_pipeline.methods.arnet import LearnedMethod
+from mrg_pipeline.types import GroundTruth
 
 
 def default_checkpoint() -> Path:
@@ -35,28 +33,17 @@ def default_checkpoint() -> Path:
     return d()
 
 
-class DKGMethod:
+class DKGMethod(LearnedMethod):
     name = "dkg"
     variant = ""
 
     def __init__(self, checkpoint: str | Path | None = None, ground_truth: GroundTruth | None = None,
                  affordance_checkpoint: str | Path | None = None) -> None:
         """``ground_truth`` is accepted for the common factory signature and not used."""
-        from mrg_pipeline.methods.arnet import load_segmenter
         from mrg_pipeline.models.detector import load_detector
 
-        torch.set_num_threads(1)
-        self.segmenter = load_segmenter(affordance_checkpoint)
+        self._load_segmenter(affordance_checkpoint)
         self.net, self.meta = load_detector(checkpoint or default_checkpoint())
         self.checkpoint = str(self.meta["hash"])
         self.threshold = float(self.net.threshold)
         self.categories = tuple(self.net.categories)
-        self.affordance_checkpoint = self.segmenter.checkpoint
-        self.affordance_method = f"affnet@{self.affordance_checkpoint}"
-
-    def build_mrg(self, capture: Capture) -> Graph:
-        with torch.no_grad():
-            return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
-
-    def segment(self, capture: Capture, box: Box) -> PartMask:
-        return self.segmenter.segment(capture, box)
