@@ -242,21 +242,30 @@ class Triplets:
     relation_probs: torch.Tensor  # (T,) p_ij(r)
 
 
+def add_detection_path(module: nn.Module, config: ARNetConfig) -> int:
+    """Give ``module`` AR-Net's class-agnostic detection path — ``backbone``, ``rpn``,
+    ``obj_fc`` (RoI features → object features), ``objectness`` and ``box_reg`` — under those
+    names, so that any model built on it loads AR-Net's weights for them; returns the
+    backbone's channel count."""
+    module.backbone = Backbone(config.widths)
+    c = module.backbone.out_channels
+    module.rpn = RPN(c, module.backbone.stride, config.rpn)
+    r = config.roi_size
+    module.obj_fc = nn.Sequential(nn.Linear(c * r * r, config.fc_dim), nn.ReLU(inplace=True),
+                                  nn.Linear(config.fc_dim, config.obj_dim), nn.ReLU(inplace=True))
+    module.objectness = nn.Linear(config.obj_dim, 1)
+    module.box_reg = nn.Linear(config.obj_dim, 4)
+    nn.init.normal_(module.box_reg.weight, std=0.001)
+    nn.init.zeros_(module.box_reg.bias)
+    return c
+
+
 class ARNet(nn.Module):
     def __init__(self, config: ARNetConfig = ARNetConfig()):
         super().__init__()
         check_variant(config.variant)
         self.cfg = config
-        self.backbone = Backbone(config.widths)
-        c = self.backbone.out_channels
-        self.rpn = RPN(c, self.backbone.stride, config.rpn)
-        r = config.roi_size
-        self.obj_fc = nn.Sequential(nn.Linear(c * r * r, config.fc_dim), nn.ReLU(inplace=True),
-                                    nn.Linear(config.fc_dim, config.obj_dim), nn.ReLU(inplace=True))
-        self.objectness = nn.Linear(config.obj_dim, 1)
-        self.box_reg = nn.Linear(config.obj_dim, 4)
-        nn.init.normal_(self.box_reg.weight, std=0.001)
-        nn.init.zeros_(self.box_reg.bias)
+        c = add_detection_path(self, config)
         self.attribute = nn.Linear(config.obj_dim, NUM_RELATIONS) if config.use_attribute else None
         self.sub_reduce = nn.Sequential(nn.Conv2d(c, config.sub_reduce, 1), nn.ReLU(inplace=True))
         self.sub_conv = nn.Sequential(nn.Conv2d(config.sub_reduce, config.sub_channels, 3, padding=1), nn.ReLU(inplace=True))

@@ -51,11 +51,9 @@ import torch.nn.functional as F
 from torch import nn
 
 from mrg_pipeline.errors import MrgError
-from mrg_pipeline.models.arnet import HEAD_WEIGHTS, ARNetConfig, image_tensor, triplet_nms
-from mrg_pipeline.models.backbone import Backbone
+from mrg_pipeline.models.arnet import HEAD_WEIGHTS, ARNetConfig, add_detection_path, image_tensor, triplet_nms
 from mrg_pipeline.models.kg import KnowledgeGraph
 from mrg_pipeline.models.ops import box_iou, clip_boxes, decode_boxes, nms, roi_align, to_continuous
-from mrg_pipeline.models.rpn import RPN
 from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
 
 MODEL_NAME = "dkg-detector"
@@ -111,14 +109,7 @@ class CategoryDetector(nn.Module):
             raise MrgError("a detector needs at least one category")
         self.cfg = config
         a = config.arnet
-        self.backbone = Backbone(a.widths)
-        c = self.backbone.out_channels
-        self.rpn = RPN(c, self.backbone.stride, a.rpn)
-        r = a.roi_size
-        self.obj_fc = nn.Sequential(nn.Linear(c * r * r, a.fc_dim), nn.ReLU(inplace=True),
-                                    nn.Linear(a.fc_dim, a.obj_dim), nn.ReLU(inplace=True))
-        self.objectness = nn.Linear(a.obj_dim, 1)
-        self.box_reg = nn.Linear(a.obj_dim, 4)
+        c = add_detection_path(self, a)
         self.in_dim = a.obj_dim + c * config.pooled * config.pooled
         self.cls_head = nn.Sequential(nn.Linear(self.in_dim, config.hidden), nn.ReLU(inplace=True),
                                       nn.Dropout(config.dropout), nn.Linear(config.hidden, len(config.categories)))
@@ -406,7 +397,7 @@ def train_detector(data_dir: str | Path, out: str | Path, arnet_checkpoint: str 
     from mrg_pipeline.methods.arnet import default_checkpoint as arnet_default
     from mrg_pipeline.models import checkpoint as ckpt
     from mrg_pipeline.models.data import load_dataset
-    from mrg_pipeline.models.eval import choose_threshold, evaluate, table_metrics
+    from mrg_pipeline.models.eval import choose_threshold, table_metrics
     from mrg_pipeline.models.kg import kg_from_records
     from mrg_pipeline.models.train import log_path
     from mrg_pipeline.scoring.matching import image_from_graphs
