@@ -339,3 +339,34 @@ def test_teapot_side_lip_alternatives_keep_the_approach_off_vertical() -> None:
 
     assert approach_up(0) > 0.99  # over the lip opposite the pinch: straight up
     assert approach_up(4) < 0.95 and approach_up(8) < 0.95  # over a lip turned ±45°
+
+
+def test_scoop_climbs_the_wall_while_levelling() -> None:
+    import dataclasses
+
+    from mrg_pipeline.motion.primitives.scoop import CLIMB_STEPS
+
+    base = CASES[Relation.SCOOP]
+    cp = (OBJECT[0] - 0.03, OBJECT[1] - 0.01, 0.012)
+    for offset_z, dish in ((-0.002, True), (-0.009, False)):  # spoon head (a dish), fork head (flat)
+        inputs = dataclasses.replace(base, contents_point=cp, functional_offset=(0.08, 0.0, offset_z))
+        g = grasp_frame(inputs)
+        wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+        dh = np.array([1.0, 0.0, 0.0])  # the handle's direction at rest (grasp axis +x)
+        names = ["level"] + [f"climb{k}" for k in range(1, CLIMB_STEPS + 1)]
+        pts = [wps[n].tool_pose.matrix() for n in names]
+        # the head's direction (tip-down pitch = −its z) and a point fixed to the tool
+        pitch = [-float((m[:3, :3] @ g.r.T @ dh)[2]) for m in pts]
+        assert all(wps[n].contact and wps[n].linear for n in names[1:])
+        assert all(b < a + 1e-9 for a, b in zip(pitch, pitch[1:]))  # levels as it climbs
+        assert pitch[-1] == pytest.approx(0.0, abs=1e-6)  # level at the top
+        from mrg_pipeline.motion.primitives.scoop import DEFAULT_TIP, DISH_LIP_RATIO
+
+        f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+        tip_rest = f0 + DEFAULT_TIP * dh
+        tip_rest[2] = DISH_LIP_RATIO * f0[2] if dish else 0.0
+        tip = [m[:3, 3] + (m[:3, :3] @ g.r.T) @ (tip_rest - g.p) for m in pts]
+        assert all(b[2] > a[2] - 1e-9 for a, b in zip(tip, tip[1:])) and tip[-1][2] > tip[0][2] + 0.02  # up the wall
+        out = [float(np.linalg.norm(t[:2] - np.asarray(OBJECT))) for t in tip]
+        assert all(b > a - 1e-9 for a, b in zip(out, out[1:]))  # toward the wall, not away from it
+        assert wps["scoop_lift"].dwell_s >= 1.0

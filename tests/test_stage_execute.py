@@ -27,9 +27,7 @@ def _oracle_episode(scene_name: str, out: Path):
 
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
-KNOWN_FAILURES = {
-    "scoop": "the head is pushed into the beads against the wall and levelled, but they heap at the wall and flow round its sides: no bead stays on it",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 @pytest.mark.slow

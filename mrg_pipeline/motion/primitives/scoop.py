@@ -29,12 +29,32 @@ handle stay inside the opening (the head's front half) or inside the cone from t
 edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
 pot's wall), or above the rim.
 
-Status (measured on relation-scoop and the 12 scoop scenes of paper.yaml, 1/12: intra-01's
-deep spoon in a pot keeps 2 beads): in bowls, pans and woks the beads are pushed into a heap
-at the wall and flow round the head's sides instead of over its rim; the wall's profile below
-the rim is not observed, so the tip cannot follow it under the heap, and pushed further into
-the floor's edge it jams (physics unstable). Deep pots hide their contents (``contents_point``
-is None and the observed floor is their far wall's lowest seen point, 10 mm too high).
+Status (measured 2026-12-14 with ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of
+paper.yaml, and ``mrg-run --scene relation-scoop``): before the climb 0/12 and relation-scoop
+failed; with it 2/12 (inter-05 keeps 2 beads, inter-09 5: ladles in woks) and relation-scoop
+succeeds (1 bead). The remaining failures and their causes:
+
+* The beads ride up the wall on the head's tip rim, pressed against the wall, rather than
+  inside the bowl; lifting out (``scoop_up``) loses most of them (inter-01: 4 at the top of the
+  climb, 0 after). Tipping a dish up at the top (so they roll in) drove its back into the lower
+  wall: relation-scoop went physics-unstable or slipped in the hand.
+* The wall is modelled, not observed (a quarter ellipse from the ride's end to the rim): where
+  it lies outside the real wall the head presses into it and turns in the 20 N grasp (seen-05's
+  turner came 10° tip-down when commanded 12° tip-up), or the solver kicks (inter-13). The
+  target's top, used as its rim, includes a pan's or wok's handle (seen-05: 6.0 cm seen, rim at
+  4.1 cm; inter-01: 8.9 cm, rim 6.2 cm), which makes the modelled wall too shallow; the
+  median height of the target's ``pour`` (rim) points gives the rim (tried: no measured gain
+  alone, so not kept).
+* Flat heads (forks, turners: 5/12) carry nothing: a bead on a level flat head rolls off.
+  Held tipped up 8–12° toward the handle's root, a replay of seen-09 without the capture step
+  kept 1, the full episode none (not kept).
+* Deep pots (seen-13, intra-09) hide their contents (``contents_point`` is None; the push then
+  ends at the opening's centre while the beads lie in a ring at the wall) and the observed
+  floor is their far wall's lowest seen point (11 and 25 mm too high), so the head never
+  reaches the beads. seen-01 and seen-13: the spoon leaves the hand (dropped) before the scoop;
+  intra-09: the fork slips 24–28 mm in the hand.
+* Outcomes hang on 1–2 beads, so they are sensitive to small changes of the plan (which grasp
+  variant the planner finds reachable with the climb's extra waypoints changes them).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
