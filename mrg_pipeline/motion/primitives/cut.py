@@ -64,7 +64,12 @@ from mrg_pipeline.motion.primitives.base import (
     rot,
     unit,
 )
+from mrg_pipeline.sim.layout import camera_pose
 from mrg_pipeline.types import Pose
+
+#: The capture camera's nominal position (:func:`mrg_pipeline.sim.layout.camera_pose`; a scene's jitter of
+#: a few cm turns the side-face bias by a few degrees only).
+CAMERA_POSITION = tuple(camera_pose().p)
 
 #: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
 CUT_DEPTH_FRACTION = 0.1
@@ -106,14 +111,34 @@ CROSS_TILT_SCALE = 0.6
 PRESS_DWELL_S = 0.5
 
 
+def side_face_bias(inputs: PrimitiveInputs) -> np.ndarray:
+    """Horizontal shift of the observed grasp point toward the camera (world, m): the seen
+    surface of a handle is its top and the side facing the camera, so the middle of its seen
+    points lies off the handle's axis toward the camera by half its width times the side's
+    share of the seen surface, ``cos α / (sin α + cos α)`` for a handle as wide as it is thick
+    (``held_height``) seen at elevation ``α``. A 2 mm blade shows no such side."""
+    g = np.asarray(inputs.grasp_point, float)
+    cam = np.asarray(CAMERA_POSITION, float)
+    hz = horizontal(cam - g)
+    dist = float(np.linalg.norm(hz))
+    if dist < 1e-6 or inputs.held_height <= 0:
+        return np.zeros(3)
+    alpha = math.atan2(float(cam[2]) - inputs.held_height, dist)
+    share = math.cos(alpha) / (math.sin(alpha) + math.cos(alpha))
+    return share * 0.5 * inputs.held_height * hz / dist
+
+
 def edge_rest_direction(inputs: PrimitiveInputs) -> np.ndarray:
     """Horizontal unit direction from the blade's centre to its edge at rest: the observed
     ``edge_direction``, else the part of the functional offset across the handle (a knife's
-    handle is on the spine side of its blade)."""
+    handle is on the spine side of its blade), measured from the handle's axis (the grasp point
+    less :func:`side_face_bias`): the handle sits only 3–10 mm toward the spine from the blade's
+    centre, about the size of that bias (paper-intra-15's knife, the camera on its spine side,
+    was turned spine-down)."""
     dh = handle_direction(inputs)
     if inputs.edge_direction is not None:
         return unit(horizontal(np.asarray(inputs.edge_direction, float)))
-    off = horizontal(np.asarray(inputs.functional_offset, float))
+    off = horizontal(np.asarray(inputs.functional_offset, float)) + side_face_bias(inputs)
     return unit(off - (off @ dh) * dh, np.cross(UP, dh))
 
 
