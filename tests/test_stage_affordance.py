@@ -105,15 +105,16 @@ def test_depth_connected_drops_pieces_past_a_depth_edge():
     region[10:30, 10:30] = True  # 400 px on the table
     region[10:25, 30] = True  # a 1-px strip of 15 px (3.75 % of the block) 9 cm behind it
     depth[:, 30] = 1.09
-    region[2:5, 40:43] = True  # a 9-px speck apart from the block, at its depth (2.25 %)
-    region[10:30, 45:47] = True  # a 40-px piece apart from the block (10 %): kept
+    region[2:5, 40:43] = True  # a 9-px blob apart from the block (2.25 %): a blob of its own, kept
+    region[10:30, 45:47] = True  # a 40-px blob: kept
+    region[5:10, 46] = True  # 5 px on top of it, 9 cm behind (12.5 % of that blob): kept
+    depth[5:10, 46] = 1.09
     depth[10:30, 12] = 1.015  # a 15 mm step inside the block: still one piece
     mask = PartMask(Box(0, 0, 59, 39), np.zeros((40, 60), np.uint8))
     assert 0.0375 < EFFECT_KEEP_FRACTION < 0.1
     kept = depth_connected(mask, region, _down_capture(depth))
-    expected = np.zeros_like(region)
-    expected[10:30, 10:30] = True
-    expected[10:30, 45:47] = True
+    expected = region.copy()
+    expected[10:25, 30] = False  # only the strip goes
     assert np.array_equal(kept, expected)
     # with a 10 cm step the strip joins the block; a pixel without depth is never kept
     assert depth_connected(mask, region, _down_capture(depth), step=0.1)[10:25, 30].all()

@@ -31,11 +31,11 @@ points, in the image and in the world, using only the recorded depth and camera 
   seen almost whole and centres on the opening. ``effect_px`` is that point projected back.
   The region is first cut at depth edges (:func:`depth_connected`): a learned mask reaches a
   pixel or two past the object's silhouette, and those pixels' depth is the table or wall
-  behind it (up to 9 cm behind kitchen-demo's bowl), which would stretch the bounding box; only
-  the pieces of the region that are connected without a depth step of
-  :data:`EFFECT_DEPTH_STEP` or more, and at least :data:`EFFECT_KEEP_FRACTION` of the largest
-  such piece, are kept. A GT mask's region is almost always one piece (on the SMRD test sets
-  the GT masks' effect points move by 1.1, 4.4 and 0.8 mm at most: seen, intra, inter).
+  behind it (up to 9 cm behind kitchen-demo's bowl), which would stretch the bounding box; of
+  each 8-connected blob of the region, the pieces split off from its largest by a depth step of
+  :data:`EFFECT_DEPTH_STEP` or more and smaller than :data:`EFFECT_KEEP_FRACTION` of it are
+  dropped. A GT mask's blobs are almost always one piece each (on the SMRD test sets the GT
+  masks' effect points move by 1.1, 1.5 and 0 mm at most: seen, intra, inter).
 * **Observed geometry** for the motion primitives: each object's top height above the table
   (99th percentile of its points' z); the target's floor (5th percentile of its effect
   region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
@@ -45,7 +45,8 @@ points, in the image and in the world, using only the recorded depth and camera 
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
   :func:`opening_without_spout`); the functional part's half length along the grasp
-  axis (horizontal).
+  axis (horizontal). A held container's rim and body are cut at depth edges as the effect
+  region is (with learned masks their radii were 5-7 cm too large; on GT masks nothing moves).
 * **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
   that are not the target's (its mask's holes: what lies in it) whose depth lifts to a point
   over its opening, above its floor and below its rim; their centroid. Beads settle to one
@@ -205,17 +206,20 @@ def _union(mask: PartMask, names: tuple[str, ...]) -> tuple[np.ndarray, str]:
 
 
 #: :func:`depth_connected`: neighbouring pixels whose depths differ by this much (m) or more are
-#: not connected (a depth edge), and pieces smaller than this fraction of the largest are dropped.
+#: not connected (a depth edge), and pieces smaller than this fraction of their blob's largest
+#: piece are dropped.
 EFFECT_DEPTH_STEP = 0.02
 EFFECT_KEEP_FRACTION = 0.05
 
 
 def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step: float = EFFECT_DEPTH_STEP,
                     keep: float = EFFECT_KEEP_FRACTION) -> np.ndarray:
-    """The pixels of ``region`` (with depth) in its depth-connected pieces of at least ``keep`` ×
-    the largest one's size: pieces of the 8-connected graph whose edges join neighbouring pixels
-    of the region with depths differing by less than ``step``. Pixels past a learned mask's
-    silhouette, whose depth is the background's, fall into pieces of their own (module docstring)."""
+    """The pixels of ``region`` (with depth) without the pieces split off by depth edges: a
+    *piece* is a connected part of the 8-connected graph whose edges join neighbouring pixels of
+    the region with depths differing by less than ``step``; a piece smaller than ``keep`` × the
+    largest piece of its *blob* (its 8-connected part of the region, depth ignored) is dropped.
+    Pixels past a learned mask's silhouette, whose depth is the background's, are such pieces;
+    a blob apart from the rest (a can lid's opening seen beside its rim) is kept (module docstring)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -238,8 +242,13 @@ def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step
     r, c = np.concatenate(rows), np.concatenate(cols)
     _, piece = connected_components(coo_matrix((np.ones(r.size), (r, c)), shape=(n, n)), directed=False)
     sizes = np.bincount(piece)
+    _, blob = cv2.connectedComponents(ok.astype(np.uint8), connectivity=8)
+    blob_of = np.zeros(sizes.size, np.int64)  # a piece lies inside one blob
+    blob_of[piece] = blob[ok]
+    largest = np.zeros(int(blob.max()) + 1)
+    np.maximum.at(largest, blob_of, sizes)
     out = np.zeros_like(ok)
-    out[ok] = sizes[piece] >= keep * sizes.max()
+    out[ok] = (sizes >= keep * largest[blob_of])[piece]
     return out
 
 
@@ -387,7 +396,7 @@ def affordance_points(
     half_length = float(np.ptp(f_pts @ along) / 2) if len(f_pts) else 0.0
     tip = float((f_pts @ along).max() - f_pts.mean(axis=0) @ along) if len(f_pts) else 0.0
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
-    rim = _points(grasped, grasped.labels == AFFORDANCES.index("pour"), capture)
+    rim = _points(grasped, depth_connected(grasped, grasped.labels == AFFORDANCES.index("pour"), capture), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
     body_radius = 0.0
     if len(rim):  # a container: its footprint centre is its rim's (a mug's handle is off it)
@@ -395,9 +404,10 @@ def affordance_points(
         spouted = opening_without_spout(rim, float(np.percentile(all_pts[:, 2], 99)))
         if spouted is not None:  # a teapot: the opening's circle, its spout left out
             held_center, held_opening = np.array([*spouted[0], 0.0]), spouted[1]
-        body = _points(grasped, (grasped.labels > 0) & (grasped.labels != AFFORDANCES.index("grasp")), capture)
+        body_region = (grasped.labels > 0) & (grasped.labels != AFFORDANCES.index("grasp"))
         if spouted is not None:  # nor its spout
-            body = _points(grasped, np.isin(grasped.labels, [AFFORDANCES.index("wrap-grasp"), AFFORDANCES.index("contain")]), capture)
+            body_region = np.isin(grasped.labels, [AFFORDANCES.index("wrap-grasp"), AFFORDANCES.index("contain")])
+        body = _points(grasped, depth_connected(grasped, body_region, capture), capture)
         if len(body):
             body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
     e_region, e_name = _union(target, EFFECT_PART[relation])
