@@ -320,8 +320,12 @@ SHOULDER_LEAN_RANGE = (math.radians(15.0), math.radians(40.0))
 #: Opening of the fingers around a teapot's opening wall before the pinch (m): the inner
 #: finger then passes through the opening (fully open, 96 mm, it met the far lip).
 SHOULDER_PINCH_OPENING = 0.03
-#: Largest tilt variant about the closing axis applied to a teapot's opening pinch (rad).
-SHOULDER_MAX_TILT = math.radians(25.0)
+#: Largest tilt variant about the closing axis applied to a teapot's opening pinch (rad). It
+#: turns the pads off the shoulder's slope: at 25° paper-inter-02's teapot (0.51 m from the
+#: base) turned 36° in the hand during the lift and fell; at 20° it and paper.yaml's three
+#: other teapots held and poured (at 15° paper-inter-14's planned only over a lip turned 45°,
+#: pour.SHOULDER_SIDE_LIP, and poured 45%). Sensitive: measured on those four scenes only.
+SHOULDER_MAX_TILT = math.radians(20.0)
 
 
 def shoulder_pinch(inputs: PrimitiveInputs) -> bool:
