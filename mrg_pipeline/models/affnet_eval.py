@@ -24,7 +24,10 @@ with its own GT part labels (other objects' pixels are background, as in the ora
   an effect point once per (target, effect parts) of an image. Grasped foods (no grasp part in
   the GT: grasped at the ridge of the body, the same for every choice) are reported apart.
   The effect point does not depend on the point choice (it is the centre of the effect region's
-  3-D horizontal extent, stage 5's rule), so it has one row.
+  3-D horizontal extent, stage 5's rule), so it has one row. For a grasped object with a rim
+  (``pour`` part: a held container, what pour and dump carry) also the errors of its footprint
+  centre (``held_center``, horizontal) and its rim radius (``held_opening_radius``), once per
+  grasped object of an image.
 """
 
 from __future__ import annotations
@@ -206,6 +209,8 @@ class _PointAccumulator:
         self.off_region: dict[str, list[float]] = {c: [] for c in self.choices}
         self.food: list[float] = []
         self.effect: list[float] = []
+        self.held_center: list[float] = []
+        self.held_radius: list[float] = []
         self.part_agree = [0, 0]
         self.failures = {"gt": 0, "pred": 0}
 
@@ -244,6 +249,9 @@ class _PointAccumulator:
                     self.effect.append(float(np.linalg.norm(np.subtract(p.effect_point, g.effect_point))))
                 if not new_grasp:
                     break
+                if k == 0 and g.held_opening_radius > 0:
+                    self.held_center.append(float(np.linalg.norm(np.subtract(p.held_center[:2], g.held_center[:2]))))
+                    self.held_radius.append(abs(p.held_opening_radius - g.held_opening_radius))
                 err = float(np.linalg.norm(np.subtract(p.grasp_point, g.grasp_point)))
                 if g.grasp_part == "body":  # a food: the ridge point, the same for every choice
                     self.food.append(err)
@@ -261,6 +269,8 @@ class _PointAccumulator:
             "grasp_off_region": {c: _stats_mm(v) for c, v in self.off_region.items()},
             "grasp_food": _stats_mm(self.food),
             "effect": _stats_mm(self.effect),
+            "held_center": _stats_mm(self.held_center),
+            "held_opening_radius": _stats_mm(self.held_radius),
             "grasp_part_agreement": (100.0 * self.part_agree[0] / self.part_agree[1]) if self.part_agree[1] else None,
             "failures": dict(self.failures),
         }
@@ -305,6 +315,9 @@ def format_points(rows: Sequence[tuple[str, dict[str, Any]]]) -> str:
             lines.append(f"{name:<8}{'grasp ' + c:<22}{cell(s)}{cell(p['grasp_off_region'][c])}{s['n']:>6}")
         lines.append(f"{name:<8}{'grasp (foods, ridge)':<22}{cell(p['grasp_food'])}{'':>17}{p['grasp_food']['n']:>6}")
         lines.append(f"{name:<8}{'effect':<22}{cell(p['effect'])}{'':>17}{p['effect']['n']:>6}")
+        for key, label in (("held_center", "held rim centre"), ("held_opening_radius", "held rim radius")):
+            if key in p:
+                lines.append(f"{name:<8}{label:<22}{cell(p[key])}{'':>17}{p[key]['n']:>6}")
         agree = p.get("grasp_part_agreement")
         lines.append(f"{name:<8}grasp part agrees with GT: {agree:.1f}%   failures: {p['failures']}" if agree is not None
                      else f"{name:<8}failures: {p['failures']}")
