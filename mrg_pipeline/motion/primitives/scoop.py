@@ -51,8 +51,25 @@ succeeds (1 bead). The remaining failures and their causes:
 * Deep pots (seen-13, intra-09) hide their contents (``contents_point`` is None; the push then
   ends at the opening's centre while the beads lie in a ring at the wall) and the observed
   floor is their far wall's lowest seen point (11 and 25 mm too high), so the head never
-  reaches the beads. seen-01 and seen-13: the spoon leaves the hand (dropped) before the scoop;
-  intra-09: the fork slips 24–28 mm in the hand.
+  reaches the beads. Pushing toward the wall's foot instead (the unseen contents taken at 0.7
+  or 0.5 of the opening's radius from its centre, away from the base) was tried: seen-13's
+  spoon then slipped 18 mm during the dip and fell out during the climb (dropped, was
+  predicate not met), intra-09 slipped 20 mm or became unreachable; not kept.
+* Grasp losses, diagnosed with the tool-frame drift over time (``stages/execute.py``'s
+  monitor sampled every 0.26 s): seen-13's spoon moved 23 mm in the hand in the joint-space
+  move from ``transport`` to ``over`` (pitching to 58° on the way down) and fell out during the
+  climb; the ``tip_down`` waypoint (pitch high above the rim, then straight down) fixed it
+  (now held, 0 beads). seen-01's spoon was never lifted: its 45° pinch about the closing axis,
+  raised by ``base.TILT_RAISE`` (8.5 mm), closed above the 15 mm-high handle (the vertical
+  grasp of action 0 is unreachable at ``transport``); :data:`TILT_DROP` takes back 4 mm of
+  the raise and the spoon is held through transport (drift 2 mm), but during the dip it is
+  flung out (drift 420 mm; the hand is beyond the far rim, the tool pointing back toward the
+  base; cause not yet found; dipping 3 mm higher made it physics unstable and lost
+  inter-05's and inter-09's beads). intra-09's fork slips 10–25 mm in the dip and push (a
+  5 cm-radius, 7 cm-deep pot; the flat head pushed at 18° with the handle over the rim).
+* After the tip_down and TILT_DROP changes (2026-12-14, same 12 scenes): 2/12 (inter-05 5
+  beads, was 2; inter-09 5), relation-scoop succeeds (2 beads); inter-13 became unreachable
+  (``tip_down``: 7 mm IK residual; was physics unstable).
 * Outcomes hang on 1–2 beads, so they are sensitive to small changes of the plan (which grasp
   variant the planner finds reachable with the climb's extra waypoints changes them).
 
@@ -74,6 +91,7 @@ import numpy as np
 
 from mrg_pipeline.motion.primitives.base import (
     UP,
+    Grasp,
     GraspVariant,
     PrimitiveInputs,
     Waypoint,
@@ -130,6 +148,10 @@ CLIMB_STEPS = 4
 CLIMB_TOP = 0.8
 CLIMB_PITCH = 0.0
 CLIMB_OUT_IN = 0.02
+#: A tilt about the closing axis (the approach leaning along the handle) lowers the grasp by
+#: this × sin(tilt) (m), taking back part of base.TILT_RAISE: raised by all of it, a 45° pinch
+#: of a spoon's 15 mm-high handle closed above it (seen-01).
+TILT_DROP = 0.006
 #: Default tip distance of an unobserved head (m).
 DEFAULT_TIP = 0.025
 
@@ -152,6 +174,8 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     """Grasp the scooping tool, lift it, push its head under the contents against the wall,
     level it, lift it out and hold 1 s (module docstring)."""
     g = grasp_frame(inputs, variant)
+    if variant.tilt_rad and variant.tilt_axis == "x":
+        g = Grasp(g.r, g.p - np.array([0.0, 0.0, TILT_DROP * abs(math.sin(variant.tilt_rad))]))
     lift = lift_height(inputs)
     f0 = functional_point(inputs)
     e = np.asarray(inputs.effect_point, float)
@@ -256,9 +280,14 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     z_mid = floor + PUSH_CLEARANCE + 0.5 * LEVEL_RAISE + _below_tip(theta_mid, h, ell)
     above = rim + 0.03 + _below_tip(theta_in, h, ell)
     out_z = rim + 0.04 + _below_tip(0.0, h, ell)
+    z_tr = max(lift + f0[2], above + 0.03)
     wps = grasp_phase(inputs, g, lift) + [
-        Waypoint("transport", carry(g, yaw, f0, np.array([start[0], start[1], max(lift + f0[2], above + 0.03)]))),
-        Waypoint("over", pose(start, above, theta_in)),
+        Waypoint("transport", carry(g, yaw, f0, np.array([start[0], start[1], z_tr]))),
+        # pitch tip-down high above the rim, then straight down to it: pitched during the
+        # joint-space move down to "over", seen-13's spoon moved 23 mm in the hand there (and
+        # fell out during the climb); pitched first, it holds
+        Waypoint("tip_down", pose(start, z_tr, theta_in)),
+        Waypoint("over", pose(start, above, theta_in), linear=True),
         Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
         Waypoint("push", pose(end, z_in, theta_in), linear=True, contact=True),
         Waypoint("ride", pose(ride, z_ride, theta_in), linear=True, contact=True),
