@@ -67,6 +67,9 @@ succeeds (1 bead). The remaining failures and their causes:
   base; cause not yet found; dipping 3 mm higher made it physics unstable and lost
   inter-05's and inter-09's beads). intra-09's fork slips 10–25 mm in the dip and push (a
   5 cm-radius, 7 cm-deep pot; the flat head pushed at 18° with the handle over the rim).
+  Clamping the grasp's tilt about the closing axis to 25° (so that seen-01 takes action 1's
+  vertical grasp) held seen-01's spoon (drift 6 mm) but it carried 0 beads, and inter-09 became
+  unreachable (``climb4``) and intra-01 dropped its spoon: 1/12, not kept.
 * After the tip_down and TILT_DROP changes (2026-12-14, same 12 scenes): 2/12 (inter-05 5
   beads, was 2; inter-09 5), relation-scoop succeeds (2 beads); inter-13 became unreachable
   (``tip_down``: 7 mm IK residual; was physics unstable).
