@@ -69,6 +69,15 @@ def check_variant(variant: str) -> str:
     return variant
 
 
+def checked_fields(cls: type, d: Mapping[str, Any], what: str) -> dict[str, Any]:
+    """A copy of ``d`` (a serialised dataclass ``cls``); :class:`MrgError` naming the first
+    key that is not one of ``cls``'s fields (a config of another schema)."""
+    unknown = sorted(set(d) - {f.name for f in dataclasses.fields(cls)})
+    if unknown:
+        raise MrgError(f"{what} has unknown field {unknown[0]!r}")
+    return dict(d)
+
+
 @dataclass(frozen=True)
 class ARNetConfig:
     """Everything that defines an AR-Net model (stored in its checkpoint)."""
@@ -116,11 +125,7 @@ class ARNetConfig:
 
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> "ARNetConfig":
-        known = {f.name for f in dataclasses.fields(ARNetConfig)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise MrgError(f"AR-Net config has unknown field {unknown[0]!r}")
-        d = dict(d)
+        d = checked_fields(ARNetConfig, d, "AR-Net config")
         if "rpn" in d and isinstance(d["rpn"], Mapping):
             r = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d["rpn"].items()}
             d["rpn"] = RPNConfig(**r)

@@ -51,7 +51,8 @@ import torch.nn.functional as F
 from torch import nn
 
 from mrg_pipeline.errors import MrgError
-from mrg_pipeline.models.arnet import HEAD_WEIGHTS, ARNetConfig, add_detection_path, image_tensor, triplet_nms
+from mrg_pipeline.models.arnet import (HEAD_WEIGHTS, ARNetConfig, add_detection_path, checked_fields, image_tensor,
+                                       triplet_nms)
 from mrg_pipeline.models.kg import KnowledgeGraph
 from mrg_pipeline.models.ops import box_iou, clip_boxes, decode_boxes, nms, roi_align, to_continuous
 from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
@@ -83,11 +84,7 @@ class DetectorConfig:
 
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> "DetectorConfig":
-        known = {f.name for f in dataclasses.fields(DetectorConfig)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise MrgError(f"detector config has unknown field {unknown[0]!r}")
-        d = dict(d)
+        d = checked_fields(DetectorConfig, d, "detector config")
         d["categories"] = tuple(d.get("categories", ()))
         if isinstance(d.get("arnet"), Mapping):
             d["arnet"] = ARNetConfig.from_dict(d["arnet"])
