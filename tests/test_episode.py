@@ -96,7 +96,8 @@ def test_truncated_episode_recovers_whole_chunks_and_says_partial(two_runs, tmp_
     assert all((m.topic, m.log_time_ns, bytes(m.message) if isinstance(m.message, bytes) else m.message.SerializeToString()) in full_set for m in got)
 
 
-def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path):
+@pytest.mark.parametrize("delay", [0.3, 2.0])  # 2 s is inside the capture's rendering (exited SIGSEGV once)
+def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path, delay):
     out = tmp_path / "int.mcap"
     partial = tmp_path / "int.mcap.partial"
     # a shell that starts a job in the background ignores SIGINT in it, and the child would
@@ -108,7 +109,7 @@ def test_ctrl_c_leaves_a_readable_file_marked_interrupted(tmp_path):
     while not partial.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
     assert partial.exists(), "the episode never started writing"
-    time.sleep(0.3)
+    time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from mrg_pipeline.cli._common import run_main
 from mrg_pipeline.errors import MrgError, UnknownNameError
@@ -104,8 +105,7 @@ def _body(argv: Sequence[str] | None) -> int:
         result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint,
                              point_choice=args.point_choice or "centroid")
     except KeyboardInterrupt:
-        print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
-        return 130
+        _interrupted(out)
     print(result.path)
     return 0
 
@@ -154,10 +154,22 @@ def _from_episode(args: argparse.Namespace) -> int:
         result = rerun_episode(old, args.from_stage, out, method=method, variant=args.variant,
                                checkpoint=args.checkpoint, progress=progress, point_choice=args.point_choice)
     except KeyboardInterrupt:
-        print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
-        return 130
+        _interrupted(out)
     print(result.path)
     return 0
+
+
+def _interrupted(out: Path) -> NoReturn:
+    """Ctrl-C: the episode file is already closed and marked interrupted; exit 130 at once.
+
+    Not through the interpreter's normal shutdown: interrupted inside the capture's rendering,
+    the renderer's teardown at exit crashed the process (SIGSEGV, or SIGINT re-raised, with
+    SIGINT 1–4.5 s into kitchen-demo's capture), which would report a clean interrupt as a crash.
+    """
+    print(f"mrg-run: interrupted; the partial episode is in {out} (marked interrupted)", file=sys.stderr)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(130)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
