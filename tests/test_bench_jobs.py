@@ -17,7 +17,7 @@ from mrg_pipeline.record.writer import EpisodeWriter
 from mrg_pipeline.scene.suite import load_suite
 
 REPO = Path(__file__).resolve().parents[1]
-ARCHIVED = REPO / "episodes" / "archive" / "kitchen-demo_oracle.mcap"
+ARCHIVED = REPO / "episodes" / "archive" / "paper-seen-06_oracle.mcap"
 
 TINY = """name: tiny
 scenes:

@@ -12,6 +12,7 @@ from mrg_pipeline.cli.score import main
 from mrg_pipeline.outcome.criteria import DEFAULT_CRITERIA_FILE
 from mrg_pipeline.record import topics
 from mrg_pipeline.record.reader import EpisodeReader
+from mrg_pipeline.scoring.sample_archive import ARCHIVE_METHODS, ARCHIVE_SCENES
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "episodes" / "archive"
 
@@ -36,9 +37,12 @@ def _recorded() -> list[tuple[int, dict, str]]:
 
 def test_archive_is_small_and_complete():
     files = sorted(ARCHIVE.glob("*.mcap"))
-    assert len(files) == 8 and sum(f.stat().st_size for f in files) < 8 * 1024 * 1024
+    assert len(files) == len(ARCHIVE_SCENES) * len(ARCHIVE_METHODS)
+    assert sum(f.stat().st_size for f in files) < 12 * 1024 * 1024
     assert {EpisodeReader(f).episode["split"] for f in files} == {"seen", "intra", "inter"}
-    assert {EpisodeReader(f).episode["method"] for f in files} == {"oracle", "arnet"}
+    assert {EpisodeReader(f).episode["method"] for f in files} == set(ARCHIVE_METHODS)
+    results = [EpisodeReader(f).result for f in files]
+    assert all(r["status"] == "finished" and r["outcome"] != "not available" for r in results)  # every method ran
 
 
 def test_recall_at_other_k_by_hand(capsys):

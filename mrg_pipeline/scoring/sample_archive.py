@@ -159,8 +159,9 @@ def downscale_episode(
     return rewrite_episode(source, dest, smaller, info=info)
 
 
-#: The scenes × methods of ``episodes/archive``: one scene per split, four task relations.
-ARCHIVE_SCENES = ("kitchen-demo", "paper-seen-06", "paper-intra-03", "paper-inter-08")
+#: The scenes × methods of ``episodes/archive``: one scene per split (pour, cut, contain), each
+#: with the four methods (12 files, about 10 MB).
+ARCHIVE_SCENES = ("paper-seen-06", "paper-intra-03", "paper-inter-08")
 ARCHIVE_METHODS = ("oracle", "arnet", "dkg", "as")
 
 
