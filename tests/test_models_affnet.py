@@ -336,21 +336,6 @@ def test_cli_trains_and_evaluates_the_segmenter(tmp_path, capsys):
 # ----------------------------------------------------------------------------- the shipped segmenter
 
 
-@pytest.fixture(scope="module")
-def demo():
-    from mrg_pipeline.scene.instantiate import instantiate
-    from mrg_pipeline.scene.spec import load_scene
-    from mrg_pipeline.sim import layout
-    from mrg_pipeline.sim.world import World
-    from mrg_pipeline.stages.capture import capture
-
-    scene = instantiate(load_scene("kitchen-demo"))
-    world = World(scene, layout.camera_pose())
-    world.settle()
-    cap, gt = capture(world, np.random.default_rng(0))
-    return world, cap, gt
-
-
 def _gt_masks(gt, indices):
     from mrg_pipeline.methods.oracle import OracleMethod
 

@@ -6,13 +6,8 @@ import numpy as np
 import pytest
 
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.scene.instantiate import instantiate
-from mrg_pipeline.scene.spec import load_scene
-from mrg_pipeline.sim import layout
-from mrg_pipeline.sim.world import World
 from mrg_pipeline.stages.affordance import (EFFECT_KEEP_FRACTION, AffordanceError, PartMask, affordance_points,
                                             depth_connected, region_point)
-from mrg_pipeline.stages.capture import capture
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -40,15 +35,6 @@ def _world_vertices(world, index, part):
     pose = world.objects[index].entity.get_pose().to_transformation_matrix()
     v = world.objects[index].model.part(part).vertices
     return v @ pose[:3, :3].T + pose[:3, 3]
-
-
-@pytest.fixture(scope="module")
-def demo():
-    scene = instantiate(load_scene("kitchen-demo"))
-    world = World(scene, layout.camera_pose())
-    world.settle()
-    cap, gt = capture(world, np.random.default_rng(0))
-    return world, cap, gt
 
 
 @pytest.mark.parametrize("choice", ["centroid", "medoid", "peak"])
