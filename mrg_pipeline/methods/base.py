@@ -12,7 +12,6 @@ import os
 from pathlib import Path
 from typing import Protocol
 
-from mrg_pipeline import __version__
 from mrg_pipeline.errors import MrgError, UnknownNameError
 from mrg_pipeline.stages.affordance import PartMask
 from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
@@ -78,6 +77,4 @@ def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str
         from mrg_pipeline.methods.as_ import ASMethod
 
         return ASMethod(path, ground_truth)
-    if name in METHODS:
-        raise MethodUnavailable(f"method {name!r} is not implemented in mrg-pipeline {__version__} yet (try --method oracle)")
     raise UnknownNameError(f"unknown method {name!r} (known: {', '.join(METHODS)})")

@@ -27,12 +27,6 @@ from mrg_pipeline.methods.arnet import LearnedMethod
 from mrg_pipeline.types import GroundTruth
 
 
-def default_checkpoint() -> Path:
-    from mrg_pipeline.models.detector import default_checkpoint as d
-
-    return d()
-
-
 class DKGMethod(LearnedMethod):
     name = "dkg"
     variant = ""
@@ -40,7 +34,7 @@ class DKGMethod(LearnedMethod):
     def __init__(self, checkpoint: str | Path | None = None, ground_truth: GroundTruth | None = None,
                  affordance_checkpoint: str | Path | None = None) -> None:
         """``ground_truth`` is accepted for the common factory signature and not used."""
-        from mrg_pipeline.models.detector import load_detector
+        from mrg_pipeline.models.detector import default_checkpoint, load_detector
 
         self._load_segmenter(affordance_checkpoint)
         self.net, self.meta = load_detector(checkpoint or default_checkpoint())
