@@ -158,3 +158,65 @@ def test_a_few_training_steps_lower_the_loss():
         losses.append(float(out["total"].detach()))
     assert np.mean(losses[-3:]) < 0.8 * np.mean(losses[:2])
     assert net.context.alpha.grad is not None
+
+
+def test_image_batchnorm_normalises_each_frame_by_its_own_statistics_at_inference():
+    from mrg_pipeline.models.backbone import Backbone
+
+    torch.manual_seed(0)
+    net = Backbone((4, 4, 8, 8), image_stats=True)
+    assert not any(k.endswith(("running_mean", "running_var")) for k in net.state_dict())
+    x = torch.rand(1, 3, 32, 32)
+    with torch.no_grad():
+        net.train()
+        a = net(x)
+        net.eval()
+        b = net(x)
+        net(torch.rand(1, 3, 32, 32))  # another frame leaves no state behind
+        c = net(x)
+    assert torch.allclose(a, b) and torch.equal(b, c)
+
+
+def test_config_without_bn_stats_is_a_checkpoint_with_running_averages():
+    old = ARNetConfig().to_dict()
+    old.pop("bn_stats")
+    assert ARNetConfig.from_dict(old).bn_stats == "running" and ARNetConfig().bn_stats == "image"
+    net = ARNet(ARNetConfig.from_dict(old))
+    assert any(k.endswith("running_mean") for k in net.state_dict())
+    with pytest.raises(Exception, match="bn_stats"):
+        ARNetConfig.from_dict({**old, "bn_stats": "batch"})
+
+
+def test_color_jitter_is_deterministic_keeps_range_and_grey_hue():
+    from mrg_pipeline.models.train import color_jitter
+
+    x = torch.rand(3, 6, 7)
+    a = color_jitter(x, torch.Generator().manual_seed(5), 1.0)
+    b = color_jitter(x, torch.Generator().manual_seed(5), 1.0)
+    assert torch.equal(a, b) and a.shape == x.shape and 0.0 <= float(a.min()) and float(a.max()) <= 1.0
+    assert torch.equal(color_jitter(x, torch.Generator().manual_seed(5), 0.0), x)
+    grey = color_jitter(torch.full((3, 2, 2), 0.4), torch.Generator().manual_seed(1), 1.0)
+    assert torch.allclose(grey[0], grey[1], atol=1e-5) and torch.allclose(grey[1], grey[2], atol=1e-5)
+
+
+def test_batchnorm_recalibration_is_the_mean_of_the_images_statistics():
+    from mrg_pipeline.models.train import recalibrate_batchnorm
+
+    torch.manual_seed(0)
+    net = ARNet(ARNetConfig(bn_stats="running", widths=(4, 4, 8, 8)))
+    images = [torch.rand(3, 32, 32) for _ in range(3)]
+
+    class Images:
+        def __len__(self):
+            return len(images)
+
+        def image(self, i):
+            return images[i]
+
+    net.eval()
+    assert recalibrate_batchnorm(net, Images()) == 3
+    bn = net.backbone.body[0][1]
+    with torch.no_grad():
+        pre = [net.backbone.body[0][0]((im[None] - 0.5) / 0.25) for im in images]
+    mean = torch.stack([p.mean(dim=(0, 2, 3)) for p in pre]).mean(0)
+    assert torch.allclose(bn.running_mean, mean, atol=1e-5) and not net.training

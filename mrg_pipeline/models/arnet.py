@@ -61,6 +61,7 @@ from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
 VARIANTS: tuple[str, ...] = ("base", "att", "ct", "att+ct")
 NUM_RELATIONS = len(Relation)  # R = 6; class 0 of the relation head is "no relation"
 HEAD_WEIGHTS = (10.0, 10.0, 5.0, 5.0)
+BN_STATS = ("image", "running")
 
 
 def check_variant(variant: str) -> str:
@@ -85,6 +86,10 @@ class ARNetConfig:
     variant: str = "att+ct"
     input_scale: float = 0.5  # the 640×480 frame is resized by this before the backbone
     widths: tuple[int, int, int, int] = (16, 32, 64, 128)
+    # the backbone's BatchNorm at inference: "image" normalises each frame by its own statistics,
+    # as training (one image per step) always does; "running" by the running averages of training
+    # (every checkpoint written before this field existed; from_dict gives it to configs without it)
+    bn_stats: str = "image"
     fc_dim: int = 256  # hidden FC layer of the detection branch
     obj_dim: int = 256  # o_i
     sub_channels: int = 64  # channels of the 2-D subgraph map S
@@ -131,6 +136,9 @@ class ARNetConfig:
             d["rpn"] = RPNConfig(**r)
         if "widths" in d:
             d["widths"] = tuple(d["widths"])
+        d.setdefault("bn_stats", "running")
+        if d["bn_stats"] not in BN_STATS:
+            raise MrgError(f"AR-Net config has bn_stats {d['bn_stats']!r} (known: {', '.join(BN_STATS)})")
         cfg = ARNetConfig(**d)
         check_variant(cfg.variant)
         return cfg
@@ -252,7 +260,7 @@ def add_detection_path(module: nn.Module, config: ARNetConfig) -> int:
     ``obj_fc`` (RoI features → object features), ``objectness`` and ``box_reg`` — under those
     names, so that any model built on it loads AR-Net's weights for them; returns the
     backbone's channel count."""
-    module.backbone = Backbone(config.widths)
+    module.backbone = Backbone(config.widths, image_stats=config.bn_stats == "image")
     c = module.backbone.out_channels
     module.rpn = RPN(c, module.backbone.stride, config.rpn)
     r = config.roi_size

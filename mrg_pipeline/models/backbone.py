@@ -5,7 +5,11 @@ backbone is a compact VGG-like stack that runs in tens of milliseconds on 2 CPU 
 four stages of 3×3 convolutions, each halving the resolution, so the output has stride 16
 with respect to its input. BatchNorm (GroupNorm costs 4× the whole network's
 convolutions on a CPU); with one image per step its training statistics are taken over the
-image's spatial positions, and at inference it is a fixed affine map. Input: RGB float in [0, 1], ``(B, 3, H, W)``; it is normalised inside.
+image's spatial positions. ``image_stats=True`` (AR-Net's ``bn_stats = "image"``) keeps
+doing so at inference, so that a frame is normalised exactly as every training image was (no
+running averages are kept); ``image_stats=False`` normalises at inference by the running
+averages of training (an exponential average that, at one image per step, follows the last
+few dozen training images). Input: RGB float in [0, 1], ``(B, 3, H, W)``; it is normalised inside.
 """
 
 from __future__ import annotations
@@ -16,8 +20,9 @@ from torch import nn
 STRIDE = 16
 
 
-def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+def _conv(cin: int, cout: int, stride: int = 1, image_stats: bool = False) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False),
+                         nn.BatchNorm2d(cout, track_running_stats=not image_stats), nn.ReLU(inplace=True))
 
 
 class Backbone(nn.Module):
@@ -25,15 +30,16 @@ class Backbone(nn.Module):
 
     stride = STRIDE
 
-    def __init__(self, widths: tuple[int, int, int, int] = (16, 32, 64, 128)):
+    def __init__(self, widths: tuple[int, int, int, int] = (16, 32, 64, 128), image_stats: bool = False):
         super().__init__()
         c1, c2, c3, c4 = widths
         self.out_channels = c4
+        b = image_stats
         self.body = nn.Sequential(
-            _conv(3, c1, 2),
-            _conv(c1, c2, 2), _conv(c2, c2),
-            _conv(c2, c3, 2), _conv(c3, c3),
-            _conv(c3, c4, 2), _conv(c4, c4),
+            _conv(3, c1, 2, b),
+            _conv(c1, c2, 2, b), _conv(c2, c2, 1, b),
+            _conv(c2, c3, 2, b), _conv(c3, c3, 1, b),
+            _conv(c3, c4, 2, b), _conv(c4, c4, 1, b),
         )
         self.register_buffer("mean", torch.tensor([0.5, 0.5, 0.5]).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor([0.25, 0.25, 0.25]).view(1, 3, 1, 1), persistent=False)

@@ -51,6 +51,7 @@ class TrainConfig:
     lr_step_epochs: int = 0  # 0: ceil(epochs / 3)
     rpn_only_epochs: int = 0
     flip: bool = True
+    color_jitter: float = 0.0  # probability per step of a random hue rotation, saturation and brightness change (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
@@ -58,6 +59,7 @@ class TrainConfig:
     log_every: int = 10
     threshold_images: int = 100
     grad_clip: float = 10.0
+    bn_recalibrate: bool = True  # re-estimate the backbone's BatchNorm statistics on the clean training images at the end
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -87,6 +89,28 @@ def _truncate_log(path: Path, iteration: int) -> None:
         except json.JSONDecodeError:
             continue
     path.write_text("".join(k + "\n" for k in keep))
+
+
+def color_jitter(image: torch.Tensor, generator: torch.Generator, p: float = 0.8) -> torch.Tensor:
+    """With probability ``p``, a random photometric change of a ``(3, h, w)`` image in [0, 1]:
+    a hue rotation by U(−180°, 180°) about the grey axis, saturation × U(0.5, 1.5) and
+    brightness × U(0.75, 1.25), clamped to [0, 1]. The held-out (intra) instances differ from
+    the training ones in colour and material, which this augmentation varies; boxes and
+    relations are unchanged."""
+    u = torch.rand(4, generator=generator)
+    if float(u[0]) >= p:
+        return image
+    theta = (2.0 * float(u[1]) - 1.0) * math.pi
+    sat = 0.5 + float(u[2])
+    bright = 0.75 + 0.5 * float(u[3])
+    # rotation about (1, 1, 1)/√3 (Rodrigues), then saturation about the grey value
+    k = torch.full((3,), 1.0 / math.sqrt(3.0))
+    kx = torch.tensor([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    rot = torch.eye(3) * math.cos(theta) + math.sin(theta) * kx + (1.0 - math.cos(theta)) * torch.outer(k, k)
+    grey = torch.full((3, 3), 1.0 / 3.0)
+    m = bright * (sat * rot + (1.0 - sat) * grey @ rot)
+    out = torch.einsum("ij,jhw->ihw", m, image)
+    return out.clamp_(0.0, 1.0)
 
 
 def log_path(out: Path) -> Path:
@@ -161,6 +185,9 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
             image, target, rec = ds[i]
             if config.flip and flips[pos]:
                 image, target = flip_horizontal(image, target, rec.width)
+            if config.color_jitter:
+                cgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 500_000_000)
+                image = color_jitter(image, cgen, config.color_jitter)
             sgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step)
             losses = net.forward_train(image.unsqueeze(0).to(device), [target], rec.width, rec.height, sgen, rpn_only)
             opt.zero_grad(set_to_none=True)
@@ -198,21 +225,64 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
     logf.close()
     train_s = time.perf_counter() - t_start
 
-    # the MRG threshold, on training images
+    meta = finish(net, data, out, variant, config, {"train_seconds_this_run": train_s, "steps": step}, device, progress)
+    if done and step >= config.epochs * n:
+        for p in ckpt.resume_paths(out):
+            p.unlink(missing_ok=True)
+    return meta
+
+
+@torch.no_grad()
+def recalibrate_batchnorm(net: ARNet, dataset: ARNetDataset, device: torch.device | None = None,
+                          progress: bool = False) -> int:
+    """Replace the backbone's BatchNorm running statistics by their plain average over every
+    image of ``dataset`` as it is seen at inference (no flip, no colour change), with the
+    current weights; returns the number of images. Training runs one image per step, so each
+    step normalises by that image's own statistics and the running averages follow the
+    augmented images (colour jitter moves every image's channel statistics); inference uses
+    the running averages, which this makes those of the un-augmented training images."""
+    from tqdm import tqdm
+
+    bns = [m for m in net.backbone.modules() if isinstance(m, torch.nn.BatchNorm2d) and m.track_running_stats]
+    if not bns:
+        return 0
+    was = net.training
+    net.eval()
+    saved = [m.momentum for m in bns]
+    for m in bns:
+        m.reset_running_stats()
+        m.momentum = None  # cumulative average
+        m.train()
+    dev = device or net.device
+    for i in tqdm(range(len(dataset)), desc="batchnorm statistics", unit="img", disable=not progress):
+        net.backbone(dataset.image(i).unsqueeze(0).to(dev))
+    for m, mom in zip(bns, saved):
+        m.momentum = mom
+    net.train(was)
+    return len(dataset)
+
+
+def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metrics: dict[str, Any],
+           device: torch.device, progress: bool = True) -> dict[str, Any]:
+    """The end of a training run: weights rounded to the shipped float16, the BatchNorm
+    statistics re-estimated on the clean training images (``bn_recalibrate``), the MRG
+    threshold τ fitted on ``threshold_images`` training images, and the checkpoint written
+    with its sidecar; returns the metadata."""
     from mrg_pipeline.models.eval import choose_threshold, predict_images, table_metrics
 
+    net.load_state_dict({k: (v.half().float() if v.is_floating_point() else v) for k, v in net.state_dict().items()})
+    metrics = dict(metrics)
+    if config.bn_recalibrate and net.cfg.bn_stats == "running":
+        ds = ARNetDataset(data.records, net.cfg.input_scale, cache=False)
+        metrics["bn_recalibration_images"] = recalibrate_batchnorm(net, ds, device, progress)
     net.eval()
     sub = data.records[: config.threshold_images]
     images, times = predict_images(net, sub, progress, desc="threshold")
     tau, prf = choose_threshold(images)
-    metrics = {"train_subset": table_metrics(images), "threshold_fit": prf,
-               "train_seconds_this_run": train_s, "steps": step,
-               "cpu_ms_per_image_median": 1000.0 * sorted(times)[len(times) // 2] if times else None}
-    meta = {"variant": variant, "config": mcfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
-            "data": str(data_dir), "images": len(data.records), "threshold": tau, "metrics": metrics,
+    metrics.update({"train_subset": table_metrics(images), "threshold_fit": prf,
+                    "cpu_ms_per_image_median": 1000.0 * sorted(times)[len(times) // 2] if times else None})
+    meta = {"variant": variant, "config": net.cfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
+            "data": str(data.root), "images": len(data.records), "threshold": tau, "metrics": metrics,
             "device": str(device)}
     meta["sha256"] = ckpt.save_checkpoint(out, net.state_dict(), meta, dtype=torch.float16)
-    if done and step >= config.epochs * n:
-        for p in ckpt.resume_paths(out):
-            p.unlink(missing_ok=True)
     return meta
