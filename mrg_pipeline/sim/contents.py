@@ -53,6 +53,15 @@ BEAD = Particle("bead", 0.003, 0.003, 0.00025, 0.8, (0.95, 0.78, 0.20, 1.0), 8.0
 CRUMB = Particle("crumb", 0.002, 0.0015, 0.00005, 0.6, (0.55, 0.35, 0.15, 1.0), 2.0, 0.5)
 
 
+#: Fastest speed (m/s) at which PhysX may push a particle out of a body it overlaps (PhysX's
+#: default is unbounded). A bead caught between a tool pressed toward a floor and the floor
+#: overlaps both for a step; resolved at once, the overlap shot it out at tens of m/s and the
+#: reaction kicked the container off the table (kitchen-demo's spoon dipping into its bowl:
+#: "physics unstable", 5.7 m/s). Bounded, it is squeezed out over a few steps, as a real bead
+#: rolls away from under a spoon. 0.3 m/s is a bead's diameter in 20 ms.
+MAX_DEPENETRATION_VELOCITY = 0.3
+
+
 #: Crumbs are spread over the floor this far inside the radius where the wall begins (m).
 CRUMB_WALL_MARGIN = 0.004
 _GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
@@ -138,6 +147,7 @@ def add_particles(scene: sapien.Scene, model, pose: Pose, count: int, prefix: st
         body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
         body.set_angular_damping(particle.angular_damping)
         body.set_linear_damping(particle.linear_damping)
+        body.set_max_depenetration_velocity(MAX_DEPENETRATION_VELOCITY)
         entity.set_pose(sapien.Pose((world @ np.append(p, 1.0))[:3]))
         out.append(entity)
     return out

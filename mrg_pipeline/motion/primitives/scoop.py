@@ -75,6 +75,24 @@ succeeds (1 bead). The remaining failures and their causes:
   (``tip_down``: 7 mm IK residual; was physics unstable).
 * Outcomes hang on 1–2 beads, so they are sensitive to small changes of the plan (which grasp
   variant the planner finds reachable with the climb's extra waypoints changes them).
+* kitchen-demo (2026-12-14) had regressed to "dropped" with the climb: the joint-space move to
+  ``tip_down`` swung the spoon down (the tool frame dropped 46 mm on the way) and the
+  spoon moved 195 mm in the hand. ``tip_down`` is now a straight move; the dip then landed
+  the dish on a bead, which PhysX shot out of the overlap and the reaction flung the bowl
+  (5.7 m/s, "physics unstable"): fixed by bounding the beads' depenetration speed
+  (``sim.contents.MAX_DEPENETRATION_VELOCITY``) and keeping the head's lowest point
+  :data:`PUSH_CLEARANCE` = 2 mm (was 0.5) over the observed floor. The gripper and wrist
+  (:data:`HAND_POINTS`) are now checked against the rim too (:data:`HAND_CLEARANCE`), and the
+  loaded head is lifted out tipped up by :data:`HOLD_PITCH` (the last bead of relation-scoop
+  rolled off the level head in the joint move out). Measured on the 12 scoop scenes +
+  kitchen-demo + relation-scoop: 2/12 (inter-01 1 bead, inter-05 2), kitchen-demo 1 bead,
+  relation-scoop 1 bead; before: 2/12, kitchen-demo dropped, relation-scoop 2 beads.
+* Tried and not kept (same 14 scenes): a denser bed of beads (120–400) with this motion or with
+  a dig-and-sweep through the bed (0/14: the beads are bulldozed ahead of the dish and never
+  enter its cavity, counted per segment with ``outcome.predicates``' interior test); a climb
+  that follows the wall observed in the depth image (the tip driven along the floor to the
+  wall's foot jams the beads there and the solver kicks the bowl away even 6 mm short of it);
+  contact moves at 0.3 of the joint speed limits (2/14).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -123,7 +141,7 @@ DISH_MIN_Z = 0.006
 #: A dish's rim height over its observed centroid's height.
 DISH_LIP_RATIO = 1.5
 #: Height of the head's lowest point over the observed floor while pushing (m).
-PUSH_CLEARANCE = 0.0005
+PUSH_CLEARANCE = 0.002
 #: How far the tip is pushed along the floor beyond the contents' centroid (m), and how far
 #: behind it it starts (m; within the floor, :data:`FLOOR_RADIUS`).
 PUSH_PAST = 0.0
@@ -137,6 +155,10 @@ RIDE_SLOPE = math.radians(40.0)
 #: over the rim (m).
 HANDLE_DROP = 0.008
 RIM_CLEARANCE = 0.008
+#: Clearance of the gripper and wrist (:data:`HAND_POINTS`) over the target's rim, or beyond its
+#: opening's radius (m: the wall's thickness and a margin).
+HAND_CLEARANCE = 0.012
+HAND_OUTSIDE = 0.02
 #: Clearance of the head's back half and the handle from the target's wall (m).
 WALL_CLEARANCE = 0.004
 #: Height of the tip above the observed floor after levelling, on top of the head's depth
@@ -151,12 +173,37 @@ CLIMB_STEPS = 4
 CLIMB_TOP = 0.8
 CLIMB_PITCH = 0.0
 CLIMB_OUT_IN = 0.02
+#: Pitch at which the loaded head is lifted out and held (rad; negative: tip up), so that the
+#: beads roll toward the head's root rather than off its tip.
+HOLD_PITCH = math.radians(-5.0)
 #: A tilt about the closing axis (the approach leaning along the handle) lowers the grasp by
 #: this × sin(tilt) (m), taking back part of base.TILT_RAISE: raised by all of it, a 45° pinch
 #: of a spoon's 15 mm-high handle closed above it (seen-01).
 TILT_DROP = 0.006
 #: Default tip distance of an unobserved head (m).
 DEFAULT_TIP = 0.025
+
+
+def _hand_sample_points() -> np.ndarray:
+    """Sample points of the gripper and wrist in the tool frame (m), from ``robot/gen3_lite.urdf``:
+    the tool frame lies 0.130 beyond END_EFFECTOR along its z, turned +π/2 about it, so the
+    gripper base's 0.13 × 0.05 × 0.04 m box (END_EFFECTOR z 0.03–0.07) spans tool x ±0.065,
+    y ±0.025, z −0.100 … −0.060; its 0.04 m-radius collar and the wrist behind it are sampled
+    as circles at tool z −0.10, −0.13 and −0.17."""
+    box = [(x, y, z) for x in (-0.065, -0.0325, 0.0, 0.0325, 0.065) for y in (-0.025, 0.025) for z in (-0.06, -0.10)]
+    ring = [(0.04 * math.cos(a), 0.04 * math.sin(a), z) for a in np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
+            for z in (-0.10, -0.13, -0.17)]
+    return np.array(box + ring)
+
+
+#: Sample points of the gripper and wrist in the tool frame (:func:`_hand_sample_points`).
+HAND_POINTS = _hand_sample_points()
+
+
+def _hand_points(tool) -> np.ndarray:
+    """:data:`HAND_POINTS` in the world for the tool frame at ``tool`` (a Pose)."""
+    m = tool.matrix()
+    return HAND_POINTS @ m[:3, :3].T + m[:3, 3]
 
 
 def _below_tip(theta: float, h: float, ell: float) -> float:
@@ -245,13 +292,16 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             limit = R - RIM_CLEARANCE if a < ell else wall_r(z) - WALL_CLEARANCE
             if np.linalg.norm(q - c) > limit:
                 return False
-        return True
+        # the hand: above the rim, or outside the target's wall
+        hp = _hand_points(pose(p, z_tip, theta))
+        low = hp[:, 2] < rim + HAND_CLEARANCE
+        return not np.any(low & (np.linalg.norm(hp[:, :2] - c[:2], axis=1) < R + HAND_OUTSIDE))
 
     def pose(p: np.ndarray, z_tip: float, theta: float):
         return carry(g, rot(n, theta) @ yaw, tip0, np.array([p[0], p[1], z_tip]))
 
     push_pitch = DISH_PUSH_PITCH if dish else FLAT_PUSH_PITCH
-    z_at = lambda theta, raise_=0.0: floor + PUSH_CLEARANCE + raise_ + _below_tip(theta, h, ell)  # noqa: E731
+    z_at = lambda theta, raise_=0.0: floor + PUSH_CLEARANCE + raise_ + _below_tip(theta, h, ell)
     # the flattest pitch from push_pitch up, and the longest run-up, at which the tool clears
     # the rim both at the start and at the end of the push
     # (none clears either wall model: the push pitch, from PUSH_FROM behind the contents)
@@ -269,7 +319,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     z_in = z_at(theta_in)
     # level about the tip, as flat as the far rim lets the tool go
     theta_lv = theta_in
-    for k in range(0, 13):
+    for k in range(13):
         th = theta_in * k / 12
         if clears(end, z_at(th, LEVEL_RAISE), th):
             theta_lv = th
@@ -289,7 +339,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         # pitch tip-down high above the rim, then straight down to it: pitched during the
         # joint-space move down to "over", seen-13's spoon moved 23 mm in the hand there (and
         # fell out during the climb); pitched first, it holds
-        Waypoint("tip_down", pose(start, z_tr, theta_in)),
+        Waypoint("tip_down", pose(start, z_tr, theta_in), linear=True),
         Waypoint("over", pose(start, above, theta_in), linear=True),
         Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
         Waypoint("push", pose(end, z_in, theta_in), linear=True, contact=True),
@@ -314,6 +364,6 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         p_top, z_top, th_top = c + max(r, r0) * dw, z, theta_lv + (CLIMB_PITCH - theta_lv) * f
         wps.append(Waypoint(f"climb{k}", pose(p_top, z_top, th_top), linear=True, contact=True))
     return wps + [
-        Waypoint("scoop_up", pose(p_top, max(z_top, rim + 0.02 + _below_tip(th_top, h, ell)), th_top), linear=True),
-        Waypoint("scoop_lift", pose(p_top - CLIMB_OUT_IN * dw, out_z + 0.01, 0.0), dwell_s=1.0),
+        Waypoint("scoop_up", pose(p_top, max(z_top, rim + 0.02 + _below_tip(th_top, h, ell)), HOLD_PITCH), linear=True),
+        Waypoint("scoop_lift", pose(p_top - CLIMB_OUT_IN * dw, out_z + 0.01, HOLD_PITCH), linear=True, dwell_s=1.0),
     ]
