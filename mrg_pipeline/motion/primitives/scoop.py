@@ -93,6 +93,13 @@ succeeds (1 bead). The remaining failures and their causes:
   that follows the wall observed in the depth image (the tip driven along the floor to the
   wall's foot jams the beads there and the solver kicks the bowl away even 6 mm short of it);
   contact moves at 0.3 of the joint speed limits (2/14).
+* paper-intra-13 and -inter-13 were unreachable at the high ``tip_down`` pose (5–9 mm IK
+  residual on its straight path); actions 4–7 (:data:`SCOOP_YAWS`) leave it out and pitch the
+  head on the straight way down to ``over``, so both now run (0 beads, "predicate not met").
+  Per-segment counts on the failing scenes (beads in the head's scoop region after each
+  waypoint): the beads pinned at the wall are counted on the head during the climb (7–8 for
+  paper-seen-05, -09, -intra-05) and fall back in as the head leaves the wall
+  (``scoop_up``): they were never on it.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -128,8 +135,10 @@ from mrg_pipeline.motion.primitives.base import (
     yaw_to,
 )
 
-#: Head yaws tried (variant.action), relative to the direction from the opening's centre
-#: toward the contents (deg).
+#: Head yaws tried (variant.action modulo their number), relative to the direction from the
+#: opening's centre toward the contents (deg). Actions 0–3 pitch the head tip-down high over
+#: the target (``tip_down``), then lower it; actions 4–7 pitch it on the straight way down, for
+#: targets so far out that the high pitched pose is out of reach (paper-intra-13, -inter-13).
 SCOOP_YAWS = (0.0, 40.0, -40.0, 70.0)
 #: Tip-down pitch of a dish while it is pushed (rad): past its rim's slope (≈ 50°), so its rim
 #: leads at the floor.
@@ -339,7 +348,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         # pitch tip-down high above the rim, then straight down to it: pitched during the
         # joint-space move down to "over", seen-13's spoon moved 23 mm in the hand there (and
         # fell out during the climb); pitched first, it holds
-        Waypoint("tip_down", pose(start, z_tr, theta_in), linear=True),
+        *([Waypoint("tip_down", pose(start, z_tr, theta_in), linear=True)] if variant.action < len(SCOOP_YAWS) else []),
         Waypoint("over", pose(start, above, theta_in), linear=True),
         Waypoint("dip", pose(start, z_in, theta_in), linear=True, contact=True),
         Waypoint("push", pose(end, z_in, theta_in), linear=True, contact=True),
