@@ -61,6 +61,16 @@ def test_jobs_are_scene_by_method_with_one_file_each(tiny, tmp_path):
         J.parse_seeds("-1")
 
 
+def test_point_choices_run_each_episode_once_per_choice_in_its_own_file(tiny, tmp_path):
+    suite = load_suite(tiny)
+    jobs = J.suite_jobs(suite.scenes[:1], ("oracle",), tmp_path, point_choices=J.parse_point_choices("centroid,peak"))
+    assert [(j.name, j.point_choice) for j in jobs] == [("tiny-a_oracle_pcentroid", "centroid"), ("tiny-a_oracle_ppeak", "peak")]
+    assert [j.point_choice for j in J.suite_jobs(suite.scenes[:1], ("oracle",), tmp_path)] == [None]
+    assert J.parse_point_choices(None) == ()
+    with pytest.raises(UnknownNameError, match="--point-choice 'middle'"):
+        J.parse_point_choices("middle")
+
+
 def test_fault_hook_only_fires_for_the_named_job_and_attempts():
     job = J.Job("tiny-a_dkg", "/x/tiny-a_dkg.mcap", "dkg", fault="tiny-a_dkg:1:kill,tiny-b_dkg:2:hang")
     assert fault_for(job, 1) == "kill" and fault_for(job, 2) == ""
@@ -108,6 +118,10 @@ BENCH_CASES = {
     "bad ray address": (lambda t, s: ["--suite", str(s), "--methods", "dkg", "--ray", "ray://x:10001"], "not a Ray Client"),
     "missing checkpoint": (lambda t, s: ["--suite", str(s), "--methods", "arnet", "--checkpoint", str(t / "x.safetensors")],
                            "no such file"),
+    "bad point choice": (lambda t, s: ["--suite", str(s), "--methods", "oracle", "--point-choice", "middle"],
+                         "--point-choice 'middle'"),
+    "point choice from motion": (lambda t, s: ["--from-archive", str(t), "--from-stage", "motion", "--point-choice", "peak"],
+                                 "--point-choice does not go with --from-stage motion"),
 }
 
 

@@ -101,6 +101,12 @@ def test_csv_output_and_grouping(arch, capsys):
     assert float(pour[0]["tc_low"]) == pytest.approx(0.18761, abs=1e-4)
 
 
+def test_rows_by_point_choice(arch, capsys):
+    assert main([str(arch), "--format", "json", "--by", "point_choice"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {c["keys"]["point_choice"] for c in data["overall"]} == {"centroid"}  # the archive's episodes: the default
+
+
 def test_redecided_results_are_announced(arch, capsys, tmp_path):
     assert main([str(arch), "--mrg-threshold", "0.9"]) == 0
     out = capsys.readouterr().out

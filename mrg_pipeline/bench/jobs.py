@@ -1,7 +1,8 @@
 """The job list of a bench run and the file name of each job's episode.
 
 A job is one episode: a scene of a suite × a method (``DIR/<scene>_<method>.mcap``; with
-``--seed`` the seed is in the name too, ``DIR/<scene>_<method>_s<seed>.mcap``), or, for
+``--seed`` the seed is in the name too, ``DIR/<scene>_<method>_s<seed>.mcap``; with
+``--point-choice`` the affordance stage's point choice, ``DIR/<scene>_<method>_p<choice>.mcap``), or, for
 ``--from-archive``, an archived episode re-run from a stage × a method
 (``DIR/<parent stem>__from-<stage>_<method>.mcap``). Jobs are independent, small and
 picklable: they travel to spawned processes and to Ray workers as they are.
@@ -30,6 +31,7 @@ class Job:
     from_stage: str = ""
     variant: str | None = None
     checkpoint: str | None = None
+    point_choice: str | None = None  # the affordance stage's grasp-point choice (None: the default / the parent's)
     fault: str = ""  # the test-only fault hook's value (see worker.FAULT_ENV); "" in production
 
     @property
@@ -61,8 +63,22 @@ def parse_seeds(text: str | None) -> tuple[int, ...]:
     return seeds
 
 
-def episode_name(scene: str, method: str, seed: int | None = None) -> str:
-    return f"{scene}_{method}" if seed is None else f"{scene}_{method}_s{seed}"
+def parse_point_choices(text: str | None) -> tuple[str, ...]:
+    """``--point-choice medoid`` or ``centroid,medoid,peak`` → choices; ``None`` → () (the default)."""
+    from mrg_pipeline.episode import POINT_CHOICES
+
+    if text is None:
+        return ()
+    choices = tuple(dict.fromkeys(c.strip() for c in text.split(",") if c.strip()))
+    bad = [c for c in choices if c not in POINT_CHOICES]
+    if not choices or bad:
+        raise UnknownNameError(f"--point-choice {text!r}: expected a comma-separated list of {', '.join(POINT_CHOICES)}")
+    return choices
+
+
+def episode_name(scene: str, method: str, seed: int | None = None, point_choice: str | None = None) -> str:
+    name = f"{scene}_{method}" if seed is None else f"{scene}_{method}_s{seed}"
+    return name if point_choice is None else f"{name}_p{point_choice}"
 
 
 def restaged_name(parent: Path, stage: str, method: str) -> str:
@@ -70,29 +86,35 @@ def restaged_name(parent: Path, stage: str, method: str) -> str:
 
 
 def suite_jobs(scenes: Sequence[SceneSpec], methods: Sequence[str], out_dir: Path, seeds: Sequence[int] = (),
-               variant: str | None = None, checkpoint: str | None = None) -> list[Job]:
-    """Every scene × method (× seed), scene-major, in the suite's order."""
+               variant: str | None = None, checkpoint: str | None = None,
+               point_choices: Sequence[str] = ()) -> list[Job]:
+    """Every scene × method (× seed × point choice), scene-major, in the suite's order."""
     out_dir = out_dir.resolve()
     jobs = []
     for spec in scenes:
         for method in methods:
             for seed in (seeds or (None,)):
                 s = spec if seed is None else spec.with_overrides(seed=seed)
-                name = episode_name(spec.name, method, seed)
-                jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, scene=s, variant=variant, checkpoint=checkpoint))
+                for choice in (point_choices or (None,)):
+                    name = episode_name(spec.name, method, seed, choice)
+                    jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, scene=s, variant=variant,
+                                    checkpoint=checkpoint, point_choice=choice))
     return jobs
 
 
 def archive_jobs(parents: Iterable[tuple[Path, str]], methods: Sequence[str], stage: str, out_dir: Path,
-                 variant: str | None = None, checkpoint: str | None = None) -> list[Job]:
-    """Every archived episode (path, its recorded method) × method; no methods → its own."""
+                 variant: str | None = None, checkpoint: str | None = None,
+                 point_choices: Sequence[str] = ()) -> list[Job]:
+    """Every archived episode (path, its recorded method) × method (× point choice); no methods →
+    its own."""
     out_dir = out_dir.resolve()
     jobs = []
     for path, recorded in parents:
         for method in (methods or (recorded,)):
-            name = restaged_name(path, stage, method)
-            jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, parent=str(path.resolve()), from_stage=stage,
-                            variant=variant, checkpoint=checkpoint))
+            for choice in (point_choices or (None,)):
+                name = restaged_name(path, stage, method) + ("" if choice is None else f"_p{choice}")
+                jobs.append(Job(name, str(out_dir / f"{name}.mcap"), method, parent=str(path.resolve()),
+                                from_stage=stage, variant=variant, checkpoint=checkpoint, point_choice=choice))
     return jobs
 
 

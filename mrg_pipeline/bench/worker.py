@@ -67,13 +67,15 @@ def run_job(job: Job, attempt: int) -> dict[str, Any]:
             from mrg_pipeline.bench.restage import rerun_episode
 
             result = rerun_episode(Path(job.parent), job.from_stage, Path(job.out), method=job.method,
-                                   variant=job.variant, checkpoint=job.checkpoint, progress=progress)
+                                   variant=job.variant, checkpoint=job.checkpoint, progress=progress,
+                                   point_choice=job.point_choice)
         else:
             from mrg_pipeline.episode import run_episode
 
             assert job.scene is not None
             result = run_episode(job.scene, job.method, Path(job.out), progress=progress,
-                                 variant=job.variant, checkpoint=job.checkpoint)
+                                 variant=job.variant, checkpoint=job.checkpoint,
+                                 point_choice=job.point_choice or "centroid")
     except Exception as err:  # the episode's own failure: reported, and retried by the runner
         first = str(err).splitlines()[0] if str(err) else ""
         return {"status": "failed", "outcome": "", "error": f"{type(err).__name__}: {first}",

@@ -1,8 +1,8 @@
 """``mrg-bench``: a suite × methods as independent episodes, then the score tables.
 
     mrg-bench --suite FILE --methods LIST [--jobs N] [--ray ADDRESS] [--out DIR]
-              [--timeout S] [--seed N[,N…]] [--variant V] [--checkpoint FILE]
-    mrg-bench --from-archive DIR --from-stage mrg|affordance|motion [--methods LIST]
+              [--timeout S] [--seed N[,N…]] [--point-choice C[,C…]] [--variant V] [--checkpoint FILE]
+    mrg-bench --from-archive DIR --from-stage mrg|affordance|motion [--methods LIST] [--point-choice C[,C…]]
               [--checkpoint FILE] [--jobs N] [--ray ADDRESS] [--out DIR] [--timeout S]
 
 Every job writes ``DIR/<scene>_<method>.mcap`` (see :mod:`mrg_pipeline.bench.jobs`) in a
@@ -78,6 +78,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=_seconds, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help=f"seconds one episode may take before its worker is killed (default {DEFAULT_TIMEOUT_S:g})")
     p.add_argument("--seed", metavar="N[,N…]", help="override every scene's seed; several seeds run each scene once per seed")
+    p.add_argument("--point-choice", metavar="C[,C…]",
+                   help="the affordance stage's grasp point: centroid (default), medoid or peak; several run each "
+                        "episode once per choice (file names end in _p<choice>; mrg-score --by point_choice)")
     p.add_argument("--variant", choices=("base", "att", "ct", "att+ct"), help="AR-Net variant")
     p.add_argument("--checkpoint", metavar="FILE", help="AR-Net checkpoint (.safetensors)")
     p.add_argument("--from-archive", type=Path, metavar="DIR",
@@ -132,7 +135,8 @@ def _body(argv: Sequence[str] | None) -> int:
         _check_scenes(suite.scenes, J.parse_seeds(args.seed))
         out = args.out or Path(__file__).resolve().parents[2] / "episodes" / "runs" / f"bench-{suite.name}"
         _check_out(out)
-        job_list = J.suite_jobs(suite.scenes, methods, out, J.parse_seeds(args.seed), args.variant, args.checkpoint)
+        job_list = J.suite_jobs(suite.scenes, methods, out, J.parse_seeds(args.seed), args.variant, args.checkpoint,
+                                J.parse_point_choices(args.point_choice))
     else:
         from mrg_pipeline.bench.restage import check_stage
 
@@ -141,6 +145,9 @@ def _body(argv: Sequence[str] | None) -> int:
         check_stage(args.from_stage)
         if args.seed is not None:
             raise UsageError("--seed does not go with --from-archive (each episode keeps its own)")
+        if args.point_choice is not None and args.from_stage == "motion":
+            raise UsageError("--point-choice does not go with --from-stage motion (the recorded affordance points are "
+                             "kept); re-run from affordance")
         if not args.from_archive.is_dir():
             raise UsageError(f"--from-archive {args.from_archive}: no such folder")
         out = args.out or Path(__file__).resolve().parents[2] / "episodes" / "runs" / f"bench-from-{args.from_stage}"
@@ -149,7 +156,8 @@ def _body(argv: Sequence[str] | None) -> int:
                              "choose a folder outside it")
         _check_out(out)
         parents, problems = _archive_parents(args.from_archive, args.from_stage, methods)
-        job_list = J.archive_jobs(parents, methods, args.from_stage, out, args.variant, args.checkpoint)
+        job_list = J.archive_jobs(parents, methods, args.from_stage, out, args.variant, args.checkpoint,
+                                  J.parse_point_choices(args.point_choice))
         names = [j.name for j in job_list]
         if len(set(names)) != len(names):
             dup = next(n for n in names if names.count(n) > 1)

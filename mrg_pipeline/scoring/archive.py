@@ -93,6 +93,7 @@ class EpisodeRecord:
     method: str
     relation: str  # the task relation's name
     status: str  # SCORED or NOT_AVAILABLE
+    point_choice: str = "centroid"  # the affordance stage's grasp point (older files: the only one then)
     note: str = ""  # why not scored (the stage's message)
     gt: Graph | None = None
     graph: Graph | None = None  # the method's MRG, every edge before the threshold
@@ -289,6 +290,7 @@ def _record(reader: Any, name: str, size: int) -> EpisodeRecord:
         split=meta.get("split", "") or scene_split or "?",
         method=meta.get("method", "") or "?",
         relation=task.triplet.relation.label if task is not None else "?",
+        point_choice=meta.get("point_choice", "") or "centroid",
     )
     graph_msg = latest.get(topics.MRG_GRAPH)
     outcome_msg = latest.get(topics.OUTCOME)
