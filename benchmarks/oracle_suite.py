@@ -51,7 +51,7 @@ def run_scene(spec) -> SceneResult:
     from mrg_pipeline.stages.affordance import affordance_points
     from mrg_pipeline.stages.capture import capture
     from mrg_pipeline.stages.execute import execute
-    from mrg_pipeline.stages.motion import plan_motion
+    from mrg_pipeline.stages.motion import observed_obstacles, plan_motion
     from mrg_pipeline.stages.recognition import recognise
     from mrg_pipeline.types import TaskRequest
 
@@ -71,7 +71,7 @@ def run_scene(spec) -> SceneResult:
         if not rec.recognised:
             return SceneResult(spec.name, spec.split, relation, False, "not recognised", "", time.perf_counter() - t0, 0.0, 0.0)
         pts = affordance_points(task.relation, method.segment(cap, rec.subject_box), method.segment(cap, rec.object_box), cap)
-        plan = plan_motion(pts, world.robot.qpos())
+        plan = plan_motion(pts, world.robot.qpos(), observed_obstacles(graph, rec, cap, pts))
         if not plan.reachable:
             return SceneResult(spec.name, spec.split, relation, False, "unreachable", plan.error, time.perf_counter() - t0, 0.0, 0.0)
         held = scene.objects[task.object if pts.grasped == "object" else task.subject].name

@@ -44,7 +44,7 @@ from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World
 from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, affordance_points
 from mrg_pipeline.stages.capture import capture, sense
 from mrg_pipeline.stages.execute import execute
-from mrg_pipeline.stages.motion import plan_motion
+from mrg_pipeline.stages.motion import observed_obstacles, plan_motion
 from mrg_pipeline.stages.recognition import TASK_IOU, recognise
 from mrg_pipeline.types import Box, Capture, EpisodeInfo, Outcome, Pose, Scene, StageEvent, TaskRequest
 
@@ -240,11 +240,16 @@ class _Episode:
 
         # ---- motion
         t0 = time.perf_counter()
-        plan = plan_motion(points, world.robot.qpos())
+        obstacles = observed_obstacles(graph, recog, cap, points)
+        plan = plan_motion(points, world.robot.qpos(), obstacles)
         tol = PlanTolerance()
         rec(topics.MOTION_PLAN, lambda: encode.motion_plan_msg(plan, tol.position_m, tol.angle_rad), ts)
+        # the obstacles the plan was checked against (metadata: /motion/plan's schema is unchanged)
+        rec.writer.write_metadata("motion_obstacles", {"obstacles": [o.as_dict() for o in obstacles],
+                                                       "warning": plan.obstacle_warning})
         rec.event(remaining.pop(0), "ok" if plan.reachable else "failed", ts, ts, time.perf_counter() - t0,
-                  plan.error or f"{plan.primitive} ({plan.variant}), {len(plan.waypoints)} waypoints, {plan.trajectory.duration_s:.1f} s")
+                  (plan.error or f"{plan.primitive} ({plan.variant}), {len(plan.waypoints)} waypoints, {plan.trajectory.duration_s:.1f} s")
+                  + f"; {len(obstacles)} obstacles" + (f" ({plan.obstacle_warning})" if plan.obstacle_warning else ""))
         if not plan.reachable:
             end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=plan.error),
                       "the motion was unreachable")

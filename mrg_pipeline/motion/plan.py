@@ -11,6 +11,17 @@ whose every waypoint is accepted is time-parameterised, and the sampled trajecto
 for table clearance between waypoints too. If no variant is accepted the plan is
 ``reachable=False`` with an error that names the waypoint and its residual, from the variant
 that got furthest; nothing is raised for an unreachable task.
+
+Obstacles (``inputs.obstacles``: the other observed objects as vertical cylinders,
+:mod:`mrg_pipeline.motion.obstacles`): a waypoint (every intermediate pose of a straight path
+too) is also rejected when the hand (the gripper's boxes) or, once grasped, the held tool (a
+polyline through its observed grasp point, functional point and tip, carried rigidly with the
+tool) comes within :data:`obstacles.MARGIN` of one, and so is a trajectory that does so at a
+checked sample, so the planner tries the next variant. An obstacle the held body already
+touches at rest (a mis-estimated or supporting one) is not checked against the held tool. When
+no variant is obstacle-free the variants are planned again without obstacles (the earlier
+behaviour) and :attr:`MotionPlan.obstacle_warning` says which obstacle the first pass hit: a
+coarse cylinder is conservative, and an unreachable task would end the episode.
 """
 
 from __future__ import annotations
@@ -22,8 +33,15 @@ from typing import Sequence
 
 import numpy as np
 
+from mrg_pipeline.motion import obstacles as obst
 from mrg_pipeline.motion.ik import IKResult, IKSolver, build_planning_model
-from mrg_pipeline.motion.primitives import GraspVariant, PrimitiveInputs, Waypoint, grasp_variants, waypoints
+from mrg_pipeline.motion.primitives import (
+    GraspVariant,
+    PrimitiveInputs,
+    Waypoint,
+    grasp_variants,
+    waypoints,
+)
 from mrg_pipeline.motion.trajectory import (
     CARTESIAN_STEP_M,
     JointTrajectory,
@@ -96,6 +114,10 @@ class MotionPlan:
     variant: str
     variants_tried: int
     planning_time_s: float
+    #: The obstacles the plan was checked against (inputs.obstacles).
+    obstacles: tuple = ()
+    #: Non-empty when no variant kept clear of the obstacles and the plan ignores them.
+    obstacle_warning: str = ""
 
     @property
     def max_position_error_m(self) -> float:
@@ -193,11 +215,44 @@ def _solve_waypoint(solver: "_MemoSolver", target: Pose, q: tuple[float, ...], t
     return fallback if fallback is not None else best  # type: ignore[return-value]
 
 
-def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance) -> _Attempt:
+@dataclass(frozen=True)
+class _Obstacles:
+    """What a plan is checked against: the obstacles for the hand, the held body's points at
+    rest (world) and the obstacles for them (those it does not touch at rest)."""
+
+    hand: tuple
+    held_points: np.ndarray
+    held: tuple
+
+    @staticmethod
+    def of(inputs: PrimitiveInputs) -> "_Obstacles | None":
+        if not inputs.obstacles:
+            return None
+        pts = obst.held_points(inputs.grasp_point, inputs.functional_offset, inputs.grasp_axis,
+                               inputs.functional_tip or inputs.functional_half_length)
+        held = tuple(o for o in inputs.obstacles if obst.points_hit(pts, (o,)) is None)
+        return _Obstacles(tuple(inputs.obstacles), pts, held)
+
+    def hit(self, tool: Pose, grasp_tool: Pose | None) -> str:
+        """Empty if the hand at ``tool`` (and the held body, grasped at ``grasp_tool``) stays
+        clear, else what hits what."""
+        ob = obst.hand_hits(tool, self.hand)
+        if ob is not None:
+            return f"the hand comes within {obst.MARGIN * 100:.0f} cm of obstacle {ob.label}"
+        if grasp_tool is not None and self.held:
+            ob = obst.points_hit(obst.carried(self.held_points, grasp_tool, tool), self.held)
+            if ob is not None:
+                return f"the held tool comes within {obst.MARGIN * 100:.0f} cm of obstacle {ob.label}"
+        return ""
+
+
+def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float, ...], tol: PlanTolerance,
+             obstacles: _Obstacles | None = None) -> _Attempt:
     q = start_q
     prev_pose = solver.forward(start_q)
     planned: list[PlannedWaypoint] = []
     segments: list[PathSegment] = []
+    grasp_tool: Pose | None = None  # the tool pose at which the gripper closed
     for wp in wps:
         if wp.linear:
             poses = interpolate_poses(prev_pose, wp.tool_pose)
@@ -220,6 +275,13 @@ def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float,
                     f"limit {tol.max_joint_step_rad:.2f} rad)"))
             r = results[-1]
             kind = "linear"
+            if obstacles is not None:
+                for k, rk in enumerate(results):
+                    why = obstacles.hit(rk.reached_pose, grasp_tool)
+                    if why:
+                        planned.append(_planned(wp, rk, False))
+                        return _Attempt(tuple(planned), tuple(segments),
+                                        f"waypoint {wp.name!r} (straight path, step {k + 1} of {len(poses)}): {why}")
         else:
             r = _solve_waypoint(solver, wp.tool_pose, q, tol)
             if not _accept(r, tol):
@@ -227,11 +289,37 @@ def _attempt(solver: _MemoSolver, wps: Sequence[Waypoint], start_q: tuple[float,
                 return _Attempt(tuple(planned), tuple(segments), _describe(wp.name, r, tol))
             knots = np.array([q, r.q])
             kind = "joint"
+            why = obstacles.hit(r.reached_pose, grasp_tool) if obstacles is not None else ""
+            if why:
+                planned.append(_planned(wp, r, False))
+                return _Attempt(tuple(planned), tuple(segments), f"waypoint {wp.name!r}: {why}")
         planned.append(_planned(wp, r, True))
         opening = wp.opening if wp.gripper == "open" and wp.opening is not None else GRIPPER_TARGETS[wp.gripper]
         segments.append(PathSegment(wp.name, knots, wp.dwell_s, opening, kind))
         q, prev_pose = r.q, wp.tool_pose
+        if wp.gripper == "close":
+            grasp_tool = r.reached_pose
     return _Attempt(tuple(planned), tuple(segments), "")
+
+
+def _check_obstacles(solver: IKSolver, traj: JointTrajectory, attempt: _Attempt, obstacles: _Obstacles,
+                     tol: PlanTolerance) -> str:
+    """Empty if every checked trajectory sample keeps the hand and held tool clear of the
+    obstacles, else the error. The held tool counts from the end of the closing waypoint."""
+    closing = next((w for w in attempt.planned if w.waypoint.gripper == "close"), None)
+    held_from = max((s.end for s in traj.segments if closing is not None and s.name in (closing.name, f"{closing.name}:dwell")),
+                    default=None)
+    n = len(traj.times_s)
+    idx = list(range(0, n, max(1, tol.trajectory_check_stride)))
+    if idx[-1] != n - 1:
+        idx.append(n - 1)
+    for i in idx:
+        grasp = closing.reached_pose if closing is not None and held_from is not None and i > held_from else None
+        why = obstacles.hit(solver.forward(traj.positions[i]), grasp)
+        if why:
+            seg = next((s.name for s in traj.segments if s.start <= i <= s.end), "?")
+            return f"trajectory segment {seg!r}: {why} at t = {traj.times_s[i]:.2f} s"
+    return ""
 
 
 def _check_clearance(solver: IKSolver, traj: JointTrajectory, tol: PlanTolerance) -> str:
@@ -251,6 +339,14 @@ def _check_clearance(solver: IKSolver, traj: JointTrajectory, tol: PlanTolerance
     return ""
 
 
+def _waypoints(inputs: PrimitiveInputs, variant: GraspVariant):
+    """The variant's waypoints, or the :class:`obstacles.VariantInfeasible` it raised."""
+    try:
+        return waypoints(inputs, variant)
+    except obst.VariantInfeasible as err:
+        return err
+
+
 def plan(
     inputs: PrimitiveInputs,
     start_q: Sequence[float] = HOME_Q,
@@ -265,31 +361,44 @@ def plan(
     tried = tuple(grasp_variants(inputs) if variants is None else variants)
     if solver is None:  # fingers at the primitive's widest opening (Waypoint.opening)
         openings = [w.opening if w.opening is not None else GRIPPER_MAX_OPENING
-                    for w in waypoints(inputs, tried[0]) if w.gripper == "open"]
+                    for w in next((w for w in (_waypoints(inputs, v) for v in tried) if isinstance(w, list)), [])
+                    if w.gripper == "open"]
         widest = max(openings, default=GRIPPER_MAX_OPENING)
         solver = IKSolver() if widest >= GRIPPER_MAX_OPENING else IKSolver(model=build_planning_model(gripper_opening_m=widest))
-    best: tuple[int, _Attempt, GraspVariant] | None = None
     memo = _MemoSolver(solver)
-    for k, variant in enumerate(tried):
-        attempt = _attempt(memo, waypoints(inputs, variant), q0, tolerance)
-        if not attempt.error:
-            traj = time_parameterise(
-                q0, attempt.segments, GRIPPER_MAX_OPENING, solver.joint_names, solver.velocity_limits
-            )
-            err = _check_clearance(solver, traj, tolerance)
-            if not err:
-                return MotionPlan(
-                    inputs.relation.label, solver.joint_names, q0, attempt.planned, traj, True, "",
-                    variant.label(), k + 1, time.perf_counter() - t0,
+    checked = _Obstacles.of(inputs)
+    first_error = ""
+    for obstacles in ((checked, None) if checked is not None else (None,)):
+        best: tuple[int, _Attempt, GraspVariant] | None = None
+        for k, variant in enumerate(tried):
+            wps = _waypoints(inputs, variant)
+            attempt = (_attempt(memo, wps, q0, tolerance, obstacles) if isinstance(wps, list)
+                       else _Attempt((), (), str(wps)))
+            if not attempt.error:
+                traj = time_parameterise(
+                    q0, attempt.segments, GRIPPER_MAX_OPENING, solver.joint_names, solver.velocity_limits
                 )
-            attempt = _Attempt(attempt.planned, attempt.segments, err)
-        score = sum(w.accepted for w in attempt.planned)
-        if best is None or score > best[0]:
-            best = (score, attempt, variant)
+                err = _check_clearance(solver, traj, tolerance)
+                if not err and obstacles is not None:
+                    err = _check_obstacles(solver, traj, attempt, obstacles, tolerance)
+                if not err:
+                    warning = ""
+                    if checked is not None and obstacles is None:
+                        warning = f"no variant kept clear of the obstacles (first: {first_error}); planned without them"
+                    return MotionPlan(
+                        inputs.relation.label, solver.joint_names, q0, attempt.planned, traj, True, "",
+                        variant.label(), k + 1, time.perf_counter() - t0, tuple(inputs.obstacles), warning,
+                    )
+                attempt = _Attempt(attempt.planned, attempt.segments, err)
+            if obstacles is not None and not first_error and "obstacle" in attempt.error:
+                first_error = f"{variant.label()}: {attempt.error}"
+            score = sum(w.accepted for w in attempt.planned)
+            if best is None or score > best[0]:
+                best = (score, attempt, variant)
     assert best is not None
     _, attempt, variant = best
     return MotionPlan(
         inputs.relation.label, solver.joint_names, q0, attempt.planned, None, False,
         f"{inputs.relation.label}: {attempt.error} [best of {len(tried)} grasp variants: {variant.label()}]",
-        variant.label(), len(tried), time.perf_counter() - t0,
+        variant.label(), len(tried), time.perf_counter() - t0, tuple(inputs.obstacles),
     )

@@ -135,6 +135,9 @@ class PrimitiveInputs:
     grasp_part: str = "grasp"
     held_body_radius: float = 0.0
     contents_point: Vec3 | None = None
+    #: Other observed objects as coarse obstacles (:class:`mrg_pipeline.motion.obstacles.Obstacle`),
+    #: checked by the planner against the hand and held tool; () = none known.
+    obstacles: tuple = ()
 
     @property
     def rim_height(self) -> float:

@@ -49,6 +49,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mrg_pipeline.motion.obstacles import HAND_BOXES
 from mrg_pipeline.motion.primitives.base import (
     UP,
     GraspVariant,
@@ -84,14 +85,9 @@ CUT_STYLES: tuple[tuple[float, float], ...] = ((30.0, 0.0), (30.0, 30.0), (30.0,
 #: :data:`HAND_CLEARANCE` above the table at the end of the press is used.
 PITCHES_DEG: tuple[float, ...] = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 HAND_CLEARANCE = 0.02
-#: The Gen3 Lite hand as boxes in the tool frame (m): (x range, y range, z range) of the
-#: gripper base (two boxes) and of the fingers closed on a handle (the planning model's
-#: geoms, robot_description / motion.model).
-HAND_BOXES: tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, float]], ...] = (
-    ((-0.065, 0.065), (-0.025, 0.025), (-0.10, -0.06)),
-    ((-0.04, 0.04), (-0.04, 0.04), (-0.14, -0.10)),
-    ((-0.03, 0.03), (-0.01, 0.01), (-0.06, 0.01)),
-)
+# HAND_BOXES (the Gen3 Lite hand as boxes in the tool frame) is imported from
+# mrg_pipeline.motion.obstacles, whose planner-side obstacle check uses the same boxes.
+
 #: Largest move of the handle grasp toward the blade (m) and the distance it keeps from the
 #: blade's observed heel (m): half the fingers' 2 cm width along the handle, so the pads' edge
 #: stops at the heel. At 2 cm, paper-inter-11's cleaver (observed heel 2.6 cm from the grasp
