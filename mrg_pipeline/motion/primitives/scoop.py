@@ -100,6 +100,11 @@ succeeds (1 bead). The remaining failures and their causes:
   waypoint): the beads pinned at the wall are counted on the head during the climb (7–8 for
   paper-seen-05, -09, -intra-05) and fall back in as the head leaves the wall
   (``scoop_up``): they were never on it.
+* paper-seen-01's spoon is never lifted: a finger of the fully open (96 mm) pinch comes down on
+  a neighbour and the fingers stop at 80 mm. Opening them only 45 mm around the handle lifted
+  it (then "physics unstable" in the climb), but planning with the narrower fingers changed
+  the IK solutions elsewhere: kitchen-demo and relation-scoop went "physics unstable", 1/14;
+  not kept.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
