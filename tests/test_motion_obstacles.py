@@ -175,3 +175,46 @@ def test_planner_plans_without_obstacles_when_none_is_clear(solver: IKSolver) ->
     assert p.reachable
     assert "no variant kept clear" in p.obstacle_warning and "over the knife" in p.obstacle_warning
     assert p.obstacles == (ob,)
+
+
+def test_cut_leans_further_where_the_steepest_pitch_leaves_the_hand_on_the_table() -> None:
+    """paper-seen-15's observations (a far knife, a 2.8 cm banana): with the approach tilted 45°
+    no pitch at the action's 30° lean keeps the hand up, and the steepest pitch (30°) leaves it
+    at the table's top with the straight edge's tip ~3.5 cm under it; the blade is leaned 15°
+    more at a smaller pitch instead, which keeps the hand up and the tip far higher."""
+    from mrg_pipeline.motion.primitives import GraspVariant, waypoints
+    from mrg_pipeline.motion.primitives.base import (
+        carry,
+        functional_point,
+        grasp_frame,
+        handle_direction,
+    )
+    from mrg_pipeline.motion.primitives.cut import (
+        CUT_DEPTH_FRACTION,
+        HAND_MIN_CLEARANCE,
+        PITCHES_DEG,
+        cut_rotation,
+        edge_rest_direction,
+        hand_lowest,
+        near_blade_grasp,
+    )
+
+    knife = PrimitiveInputs(
+        Relation.CUT, (0.5257, -0.204, 0.0215), (-0.923, -0.3832, -0.0365), (0.4562, 0.1779, 0.0278),
+        held_height=0.0234, target_height=0.0278, functional_offset=(-0.1051, -0.0392, -0.0183),
+        functional_half_width=0.0148, functional_half_length=0.0705, functional_tip=0.0781,
+    )
+    variant = GraspVariant(tilt_rad=math.radians(45))
+    inp = near_blade_grasp(knife)
+    g = grasp_frame(inp, variant)
+    edge0 = functional_point(inp) + inp.functional_half_width * edge_rest_direction(inp)
+    tip0 = edge0 + inp.functional_tip * handle_direction(inp)
+    target = np.array([*inp.effect_point[:2], CUT_DEPTH_FRACTION * inp.target_height])
+    q30, _ = cut_rotation(inp, math.radians(30), math.radians(PITCHES_DEG[-1]), 0.0)
+    assert hand_lowest(carry(g, q30, edge0, target)) < 0.0  # the old fall-through
+
+    press = next(w for w in waypoints(knife, variant) if w.name == "press").tool_pose
+    assert hand_lowest(press) >= HAND_MIN_CLEARANCE
+    rel = press.matrix()[:3, :3] @ g.r.T  # the knife's rotation from rest
+    tip_z = float((target + rel @ (tip0 - edge0))[2])
+    assert tip_z > float((target + q30 @ (tip0 - edge0))[2]) + 0.015

@@ -85,6 +85,15 @@ CUT_STYLES: tuple[tuple[float, float], ...] = ((30.0, 0.0), (30.0, 30.0), (30.0,
 #: :data:`HAND_CLEARANCE` above the table at the end of the press is used.
 PITCHES_DEG: tuple[float, ...] = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 HAND_CLEARANCE = 0.02
+#: Where no pitch keeps the hand :data:`HAND_CLEARANCE` up at the action's lean and even the
+#: steepest leaves it below the table's top, the lean is raised by this
+#: (degrees; a leaner blade lifts the hand without lowering the tip, which the pitch does) and
+#: the smallest pitch that clears the hand taken: the steepest pitch drove paper-seen-15's short
+#: knife's tip ~2 cm into the table (the press stalled ~1.5 cm above the banana's bottom), with
+#: the hand at the table's top; a hand :data:`HAND_MIN_CLEARANCE` (m) up is then accepted (the
+#: IK keeps every hand geom ≥ 2 mm off the table anyway).
+EXTRA_LEAN_DEG = 15.0
+HAND_MIN_CLEARANCE = 0.005
 # HAND_BOXES (the Gen3 Lite hand as boxes in the tool frame) is imported from
 # mrg_pipeline.motion.obstacles, whose planner-side obstacle check uses the same boxes.
 
@@ -188,6 +197,32 @@ def near_blade_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
     return replace(inputs, grasp_point=tuple(float(x) for x in g), functional_offset=tuple(float(x) for x in off - step))
 
 
+def _blade_rotation(inputs: PrimitiveInputs, g, edge0: np.ndarray, press: np.ndarray, lean: float, dpsi: float) -> np.ndarray:
+    """The held knife's rotation at the press (module docstring): the smallest pitch that keeps
+    the hand :data:`HAND_CLEARANCE` above the table at the action's lean; where none does, the
+    steepest pitch if it keeps the hand above the table; else the smallest pitch
+    that keeps the hand :data:`HAND_CLEARANCE`, then :data:`HAND_MIN_CLEARANCE`, up at the lean
+    or :data:`EXTRA_LEAN_DEG` more; else the steepest pitch."""
+    def clear(pitch_deg: float, extra_deg: float, need: float) -> np.ndarray | None:
+        q, _ = cut_rotation(inputs, lean + math.radians(extra_deg), math.radians(pitch_deg), dpsi)
+        return q if hand_lowest(carry(g, q, edge0, press)) >= need else None
+
+    for pitch_deg in PITCHES_DEG:
+        q = clear(pitch_deg, 0.0, HAND_CLEARANCE)
+        if q is not None:
+            return q
+    steepest = clear(PITCHES_DEG[-1], 0.0, 0.0)
+    if steepest is not None:  # the steepest pitch keeps the hand off the table at least
+        return steepest
+    for need in (HAND_CLEARANCE, HAND_MIN_CLEARANCE):
+        for pitch_deg in PITCHES_DEG:
+            for extra in (0.0, EXTRA_LEAN_DEG):
+                q = clear(pitch_deg, extra, need)
+                if q is not None:
+                    return q
+    return cut_rotation(inputs, lean, math.radians(PITCHES_DEG[-1]), dpsi)[0]
+
+
 def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
     """Grasp the knife's handle near the blade, turn it edge-down over the target
     (transport), press the edge along its own direction to :data:`CUT_DEPTH_FRACTION` of the
@@ -204,10 +239,7 @@ def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list
     edge0 = f0 + hw * edge_rest_direction(inputs)
     h = inputs.target_height
     press = np.array([e[0], e[1], CUT_DEPTH_FRACTION * h])
-    for pitch_deg in PITCHES_DEG:
-        q, _ = cut_rotation(inputs, lean, math.radians(pitch_deg), dpsi)
-        if hand_lowest(carry(g, q, edge0, press)) >= HAND_CLEARANCE:
-            break
+    q = _blade_rotation(inputs, g, edge0, press, lean, dpsi)
     n = q @ UP  # the blade plane's normal (the blade lies flat at rest)
     down = unit(-UP + n[2] * n)  # the steepest way down within the blade's plane
     start = press - ((1.0 - CUT_DEPTH_FRACTION) * h + ABOVE) / float(-down[2]) * down
