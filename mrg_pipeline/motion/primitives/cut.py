@@ -31,6 +31,8 @@ The pitch is the smallest of :data:`PITCHES_DEG` that keeps the hand (:data:`HAN
 the gripper's own geometry) :data:`HAND_CLEARANCE` above the table at the end of the press: a
 tall cleaver blade needs none (its straight edge then stays level, tip off the table), a short
 knife blade needs 15–30° (its edge curves up to the tip, which keeps the tip off the table).
+Where none does and even 30° leaves the hand at the table's top, the blade is leaned
+:data:`EXTRA_LEAN_DEG` more at the smallest pitch that clears the hand (:func:`_blade_rotation`).
 Actions (``variant.action``, :data:`CUT_STYLES`): (lean, azimuth offset) in degrees, the
 planner taking the first that is reachable.
 
