@@ -56,11 +56,6 @@ HAND_BOXES: tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, f
 )
 
 
-class VariantInfeasible(Exception):
-    """Raised by a primitive for a grasp variant/action it cannot serve (the planner then
-    tries the next one), with the reason as its message."""
-
-
 @dataclass(frozen=True)
 class Obstacle:
     """A vertical cylinder standing on the table (world, m): footprint centre, radius, top."""

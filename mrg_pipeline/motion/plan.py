@@ -339,14 +339,6 @@ def _check_clearance(solver: IKSolver, traj: JointTrajectory, tol: PlanTolerance
     return ""
 
 
-def _waypoints(inputs: PrimitiveInputs, variant: GraspVariant):
-    """The variant's waypoints, or the :class:`obstacles.VariantInfeasible` it raised."""
-    try:
-        return waypoints(inputs, variant)
-    except obst.VariantInfeasible as err:
-        return err
-
-
 def plan(
     inputs: PrimitiveInputs,
     start_q: Sequence[float] = HOME_Q,
@@ -361,8 +353,7 @@ def plan(
     tried = tuple(grasp_variants(inputs) if variants is None else variants)
     if solver is None:  # fingers at the primitive's widest opening (Waypoint.opening)
         openings = [w.opening if w.opening is not None else GRIPPER_MAX_OPENING
-                    for w in next((w for w in (_waypoints(inputs, v) for v in tried) if isinstance(w, list)), [])
-                    if w.gripper == "open"]
+                    for w in waypoints(inputs, tried[0]) if w.gripper == "open"]
         widest = max(openings, default=GRIPPER_MAX_OPENING)
         solver = IKSolver() if widest >= GRIPPER_MAX_OPENING else IKSolver(model=build_planning_model(gripper_opening_m=widest))
     memo = _MemoSolver(solver)
@@ -371,9 +362,7 @@ def plan(
     for obstacles in ((checked, None) if checked is not None else (None,)):
         best: tuple[int, _Attempt, GraspVariant] | None = None
         for k, variant in enumerate(tried):
-            wps = _waypoints(inputs, variant)
-            attempt = (_attempt(memo, wps, q0, tolerance, obstacles) if isinstance(wps, list)
-                       else _Attempt((), (), str(wps)))
+            attempt = _attempt(memo, waypoints(inputs, variant), q0, tolerance, obstacles)
             if not attempt.error:
                 traj = time_parameterise(
                     q0, attempt.segments, GRIPPER_MAX_OPENING, solver.joint_names, solver.velocity_limits
