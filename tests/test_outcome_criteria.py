@@ -23,6 +23,8 @@ def test_decisions_by_hand():
     assert c.decide(Relation.CUT, {"blade_depth_fraction": 0.2, "object_motion_m": 0.01})[0]
     assert not c.decide(Relation.CUT, {"blade_depth_fraction": 0.1, "object_motion_m": 0.06})[0]
     assert not c.decide(Relation.SCOOP, {})[0]  # a missing measurement fails
+    assert c.decide(Relation.SCOOP, {"beads_on_head": 1, "object_lift_m": 0.004})[0]
+    assert not c.decide(Relation.SCOOP, {"beads_on_head": 3, "object_lift_m": 0.05})[0]  # the bowl was lifted
 
 
 def test_bad_criteria_name_the_field():

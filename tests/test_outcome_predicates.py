@@ -65,7 +65,14 @@ def test_scoop_counts_beads_on_the_head():
     centre = (head.min(axis=0) + head.max(axis=0)) / 2 + [0.25, 0.0, 0.004]
     beads = np.array([centre, centre + [0.0, 0.0, 0.2]])  # one on the head, one far above
     trace = Trace((sample(0), sample(1, beads=beads)), np.array([1, 1]), np.zeros(0, int))
-    assert measure(Relation.SCOOP, Triplet(4, Relation.SCOOP, 1), OBJECTS, trace) == {"beads_on_head": 1.0}
+    assert measure(Relation.SCOOP, Triplet(4, Relation.SCOOP, 1), OBJECTS, trace) == {"beads_on_head": 1.0, "object_lift_m": 0.0}
+
+
+def test_scoop_measures_how_far_the_target_was_lifted():
+    # the bowl carried 3 cm up on the way (a tool wedged in it), then set down 1 cm up
+    up, down = dict(AT, bowl_1=Pose((0.4, 0.1, 0.03))), dict(AT, bowl_1=Pose((0.4, 0.1, 0.01)))
+    trace = Trace((sample(0), sample(1, up), sample(2, down)), np.zeros(0, int), np.zeros(0, int))
+    assert measure(Relation.SCOOP, Triplet(4, Relation.SCOOP, 1), OBJECTS, trace)["object_lift_m"] == pytest.approx(0.03)
 
 
 def test_wipe_fraction_removed():

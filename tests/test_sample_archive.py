@@ -60,7 +60,7 @@ def _passes(criteria: dict, relation: str, m: dict) -> bool:
         return False
     for key, value in criteria[relation].items():
         kind, name = key.split("_", 1)
-        if not (m[name] >= value if kind == "min" else m[name] <= value):
+        if name not in m or not (m[name] >= value if kind == "min" else m[name] <= value):
             return False
     return True
 

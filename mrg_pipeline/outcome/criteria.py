@@ -19,7 +19,7 @@ DEFAULT_CRITERIA_FILE = Path(__file__).with_name("default_criteria.yaml")
 
 #: The measurement names each relation's predicate produces (see ``predicates``).
 MEASUREMENTS: dict[Relation, tuple[str, ...]] = {
-    Relation.SCOOP: ("beads_on_head",),
+    Relation.SCOOP: ("beads_on_head", "object_lift_m"),
     Relation.POUR: ("fraction_in_target",),
     Relation.CUT: ("blade_depth_fraction", "object_motion_m"),
     Relation.CONTAIN: ("centre_inside", "final_speed_mps"),

@@ -2,6 +2,7 @@
 # measurements, so `mrg-score --criteria OTHER.yaml` can re-decide success offline.
 scoop:
   min_beads_on_head: 1          # beads resting on the subject's head after the 1 s hold
+  max_object_lift_m: 0.02       # the target's base never rose more than 2 cm (not lifted by the tool)
 pour:
   min_fraction_in_target: 0.5   # of the subject's beads, inside the object's interior
 cut:

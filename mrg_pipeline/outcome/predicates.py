@@ -5,7 +5,10 @@ scene's object models, so the same numbers can be recomputed from an archived ep
 point p (world) is in an object's frame as ``T⁻¹ p`` with T the object's recorded pose.
 
 * **scoop** ``beads_on_head``: beads, at the last sample, inside the subject's scoop region:
-  its head's interior, or the box of its ``scoop`` part grown 3 mm sideways and 12 mm up.
+  its head's interior, or the box of its ``scoop`` part grown 3 mm sideways and 12 mm up;
+  ``object_lift_m``: the highest rise of the object's frame origin (its base) above where it
+  started, over all samples, so that a tool wedged in a bowl that lifts the bowl off the table
+  does not count as a scoop.
 * **pour** / **dump** ``fraction_in_target``: of the beads that started in the subject, the
   share inside the object's interior (grown 3 mm, a bead radius) at the last sample.
 * **cut** ``blade_depth_fraction``: the lowest point of the subject's ``cut`` part (its
@@ -122,7 +125,10 @@ def measure(relation: Relation, task: Triplet, objects: Sequence[SceneObject], t
     subject, obj = objects[task.subject], objects[task.object]
     first, last = trace.samples[0], trace.samples[-1]
     if relation is Relation.SCOOP:
-        return {"beads_on_head": float(beads_on_head(subject, last.object_poses[subject.name], last.beads))}
+        z0 = first.object_poses[obj.name].p[2]
+        lift = max(s.object_poses[obj.name].p[2] - z0 for s in trace.samples)
+        return {"beads_on_head": float(beads_on_head(subject, last.object_poses[subject.name], last.beads)),
+                "object_lift_m": float(lift)}
     if relation in (Relation.POUR, Relation.DUMP):
         mine = trace.bead_owner == task.subject
         if not mine.any():
