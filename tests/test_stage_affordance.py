@@ -132,3 +132,40 @@ def test_pixels_past_a_learned_masks_silhouette_do_not_move_the_effect_point():
     # the region's pixels u = 303..326 lift to |x| = (u − 200) / 500 m: centre 0.229 m, radius 23 mm
     assert abs(ref.effect_point[0]) == pytest.approx(0.229, abs=1e-6)
     assert ref.target_radius == pytest.approx(0.023, abs=1e-6)
+
+
+def _tool_scene():
+    """A down-looking capture (1 m, f = 500 px: 2 mm a pixel) of a handle (``grasp``) with a
+    head, and a flat bowl as the target."""
+    a = {name: i for i, name in enumerate(AFFORDANCES)}
+    depth = np.full((240, 400), 1.0)
+    tool = np.zeros((40, 120), np.uint8)
+    tool[18:22, 2:60] = a["grasp"]
+    tool[14:26, 60:90] = a["scoop"]
+    bowl = np.zeros((30, 30), np.uint8)
+    bowl[3:27, 3:27] = a["contain"]
+    return a, depth, tool, PartMask(Box(300, 100, 329, 129), bowl)
+
+
+def test_a_stray_grasp_label_far_from_the_handle_moves_neither_grasp_point_nor_axis():
+    # a learned mask also labels a patch 15 cm off the handle "grasp" (a teapot's spout): the
+    # union's principal axis and middle would run between them
+    a, depth, tool, bowl = _tool_scene()
+    sub = PartMask(Box(20, 20, 139, 59), tool)
+    ref = affordance_points(Relation.SCOOP, sub, bowl, _down_capture(depth))
+    stray = np.zeros((140, 120), np.uint8)
+    stray[:40] = tool
+    stray[110:120, 20:35] = a["grasp"]  # 150 px, 90 px (18 cm) below the handle's 232
+    got = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 159), stray), bowl, _down_capture(depth))
+    assert got.grasp_point == pytest.approx(ref.grasp_point, abs=1e-9)
+    assert got.grasp_axis == pytest.approx(ref.grasp_axis, abs=1e-9)
+
+
+def test_a_mostly_support_mask_is_grasped_as_a_food():
+    a, depth, tool, bowl = _tool_scene()
+    food = np.zeros((40, 120), np.uint8)
+    food[10:30, 10:100] = a["support"]
+    food[10:30, 10:30] = a["grasp"]  # a learned mask's "grasp" on a cucumber's end
+    pts = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), food), _down_capture(depth))
+    assert pts.grasp_part == "body"
+

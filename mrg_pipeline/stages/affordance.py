@@ -11,7 +11,17 @@ points, in the image and in the world, using only the recorded depth and camera 
   grasped and the object is the target; for *contain* the item (the relation's object) is
   grasped and carried into the container (the subject), DESIGN §7.
 * **Grasp region**: the grasped object's ``grasp`` pixels, else its ``wrap-grasp`` pixels,
-  else its whole mask (foods). The **grasp point** is the region's "middle", by one of
+  else its whole mask (foods). The region is first cleaned (:func:`grasp_piece`): a learned
+  mask's ``grasp`` label also falls on pixels past the handle's silhouette (the table seen
+  through a mug's loop: paper-intra-10's grasp point lifted onto the table) and on other parts
+  (a teapot's spout or lid knob, 10–20 cm from its handle: the principal axis of the union lay
+  horizontal across the body, so the upright handle was taken for a pot's side loop and the
+  pinch failed), so only the largest cluster of its 3-D points is kept, without the pieces cut
+  off at depth edges. A GT mask's grasp region is one such cluster (on paper.yaml's 45 oracle
+  episodes no point moves).
+  A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
+  whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``).
+  The **grasp point** is the region's "middle", by one of
   :data:`POINT_CHOICES`: ``centroid`` (the paper's midpoint: the region pixel nearest the
   region's mean pixel), ``medoid`` (the region pixel minimising the summed distance to all
   others) or ``peak`` (the maximum of the region's distance transform: the point deepest
@@ -359,6 +369,45 @@ def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: f
     return tuple(float(x) for x in pts[sel].mean(axis=0))
 
 
+#: :func:`grasp_piece`: the single-linkage distance (m) of a grasp region's 3-D points'
+#: clusters: the two ends of a mug's loop, split by a mislabelled middle, lie 3.5 cm apart; a
+#: teapot's spout and lid knob lie farther than 4.5 cm from its handle (at 6 cm
+#: paper-inter-14's knob joined its handle's cluster).
+GRASP_LINK = 0.045
+
+
+def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndarray:
+    """The grasp region cleaned (module docstring): its pixels with depth, without the pieces
+    :func:`depth_connected` drops, reduced to the cluster of its 3-D points (single linkage at
+    :data:`GRASP_LINK`) with the most pixels. The region unchanged when nothing of it has depth."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    kept = depth_connected(mask, region, capture)
+    v, u = np.nonzero(kept)
+    if v.size == 0:
+        return region
+    pts, _ = lift_pixels(u + mask.box.x0, v + mask.box.y0, capture)
+    pairs = cKDTree(pts).query_pairs(GRASP_LINK, output_type="ndarray")
+    n = len(pts)
+    _, cluster = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+                                      directed=False)
+    best = int(np.argmax(np.bincount(cluster)))
+    out = np.zeros_like(region)
+    out[v[cluster == best], u[cluster == best]] = True
+    return out
+
+
+def food_mask(mask: PartMask) -> bool:
+    """Whether a mask is a food's: more than half its labelled pixels are ``support``, the label
+    of every part of a food (paper-inter-12: a learned mask labelled a cucumber's end ``grasp``,
+    which was grasped there, off its middle, and dropped; no GT mask of a held tool or
+    container on paper.yaml is half ``support``)."""
+    labelled = int((mask.labels > 0).sum())
+    return labelled > 0 and int((mask.labels == AFFORDANCES.index("support")).sum()) > 0.5 * labelled
+
+
 def affordance_points(
     relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
 ) -> AffordancePoints:
@@ -366,6 +415,10 @@ def affordance_points(
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, ("grasp", "wrap-grasp"))
+    if g_name != "body" and food_mask(grasped):
+        g_region, g_name = grasped.labels > 0, "body"
+    elif g_name != "body":
+        g_region = grasp_piece(grasped, g_region, capture)
     grasp_px, grasp_pt = _middle(grasped, g_region, capture, choice)
     g_pts = _points(grasped, g_region, capture)
     all_pts = _points(grasped, grasped.labels > 0, capture)
