@@ -161,6 +161,15 @@ def test_a_stray_grasp_label_far_from_the_handle_moves_neither_grasp_point_nor_a
     assert got.grasp_axis == pytest.approx(ref.grasp_axis, abs=1e-9)
 
 
+def test_a_handle_split_in_two_is_grasped_on_a_piece_not_in_the_gap():
+    a, depth, tool, bowl = _tool_scene()
+    tool[18:22, 25:35] = a["support"]  # the handle's middle (2 cm) labelled otherwise
+    pts = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    u = pts.grasp_px[0] - 20
+    assert tool[int(pts.grasp_px[1]) - 20, int(u)] == a["grasp"] and not 25 <= u < 35
+    assert abs(pts.grasp_axis[0]) == pytest.approx(1.0, abs=1e-6)  # the axis still runs along the whole handle
+
+
 def test_a_mostly_support_mask_is_grasped_as_a_food():
     a, depth, tool, bowl = _tool_scene()
     food = np.zeros((40, 120), np.uint8)
@@ -169,3 +178,10 @@ def test_a_mostly_support_mask_is_grasped_as_a_food():
     pts = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), food), _down_capture(depth))
     assert pts.grasp_part == "body"
 
+
+def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
+    # a knife whose blade was segmented "scoop": cut's functional part is what is not the handle
+    a, depth, tool, bowl = _tool_scene()
+    pts = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    assert pts.functional_half_length == pytest.approx(0.029, abs=1e-6)  # the 30-px head: 29 px × 2 mm / 2
+    assert pts.functional_offset[0] != 0.0

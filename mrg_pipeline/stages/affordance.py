@@ -21,13 +21,20 @@ points, in the image and in the world, using only the recorded depth and camera 
   episodes no point moves).
   A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
   whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``).
-  The **grasp point** is the region's "middle", by one of
+  The **grasp point** is the "middle" of the region (of its largest 8-connected blob, when it is
+  split: the middle of paper-intra-10's mug loop, whose middle a learned mask labelled
+  ``support``, lay in the gap, at the body, and the body grasp's approach from it planned no
+  variant; of the oracle's GT masks on paper.yaml only paper-intra-09's spoon handle is seen in
+  two pieces and its grasp point moves, 3 cm, onto the larger), by one of
   :data:`POINT_CHOICES`: ``centroid`` (the paper's midpoint: the region pixel nearest the
   region's mean pixel), ``medoid`` (the region pixel minimising the summed distance to all
   others) or ``peak`` (the maximum of the region's distance transform: the point deepest
   inside it; of a ridge of equal maxima, the one nearest the region's mean pixel). A food
   (no grasp part) is grasped at the middle of its ridge instead
   (:func:`_ridge_point`): the middle of its visible surface lies on the camera's side.
+* **Functional part**: the grasped object's region of the relation's :data:`FUNCTIONAL_PART`;
+  where a learned mask shows none of it on a tool, its pixels that are neither ``grasp`` nor
+  ``wrap-grasp`` (the working end under another label).
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value), signed to point from the
   grasp region toward the grasped object's functional part (or +x when there is none).
@@ -399,6 +406,15 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
     return out
 
 
+def _largest_blob(region: np.ndarray) -> np.ndarray:
+    """The largest 8-connected blob of a region: a grasp region split in two (a mug's loop whose
+    middle a learned mask labelled otherwise) has its middle in the gap, on the body."""
+    n, blob = cv2.connectedComponents(region.astype(np.uint8), connectivity=8)
+    if n <= 2:
+        return region
+    return blob == 1 + int(np.argmax(np.bincount(blob[region])[1:]))
+
+
 def food_mask(mask: PartMask) -> bool:
     """Whether a mask is a food's: more than half its labelled pixels are ``support``, the label
     of every part of a food (paper-inter-12: a learned mask labelled a cucumber's end ``grasp``,
@@ -419,7 +435,7 @@ def affordance_points(
         g_region, g_name = grasped.labels > 0, "body"
     elif g_name != "body":
         g_region = grasp_piece(grasped, g_region, capture)
-    grasp_px, grasp_pt = _middle(grasped, g_region, capture, choice)
+    grasp_px, grasp_pt = _middle(grasped, _largest_blob(g_region) if g_name != "body" else g_region, capture, choice)
     g_pts = _points(grasped, g_region, capture)
     all_pts = _points(grasped, grasped.labels > 0, capture)
     if g_name == "body" and len(all_pts):
@@ -431,6 +447,10 @@ def affordance_points(
         f_region |= grasped.labels == AFFORDANCES.index(name)
     if relation is Relation.CONTAIN:  # the carried item's "functional part" is all of it
         f_region = grasped.labels > 0
+    elif f_names and not f_region.any() and g_name != "body":
+        # none of the relation's part seen: the tool's working end is what is not its handle
+        # (paper-intra-07's knife blade was segmented as ``scoop``)
+        f_region = (grasped.labels > 0) & ~np.isin(grasped.labels, [AFFORDANCES.index("grasp"), AFFORDANCES.index("wrap-grasp")])
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if len(g_pts) >= 3:
         centred = g_pts - g_pts.mean(axis=0)
