@@ -185,3 +185,21 @@ def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
     pts = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
     assert pts.functional_half_length == pytest.approx(0.029, abs=1e-6)  # the 30-px head: 29 px × 2 mm / 2
     assert pts.functional_offset[0] != 0.0
+
+
+def test_stray_rim_pixels_off_a_held_containers_opening_circle_leave_its_opening_radius():
+    # a held mug seen from above (2 mm a pixel): its rim a ring of radius 15 px (3 cm), a learned
+    # mask's stray "pour" patch beside it toward the handle stretches the rim's extent to 3.9 cm
+    a, depth, _, bowl = _tool_scene()
+    yy, xx = np.mgrid[:120, :120]
+    r = np.hypot(yy - 60, xx - 60)
+    mug = np.zeros((120, 120), np.uint8)
+    mug[r < 14] = a["contain"]
+    mug[(r >= 14) & (r < 16)] = a["pour"]
+    mug[57:64, 88:104] = a["grasp"]
+    clean = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), mug.copy()), bowl, _down_capture(depth))
+    mug[57:64, 80:85] = a["pour"]
+    got = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), mug), bowl, _down_capture(depth))
+    assert clean.held_opening_radius == pytest.approx(0.031, abs=0.0015)  # extent: 31 px × 2 mm / 2
+    assert got.held_opening_radius == pytest.approx(0.030, abs=0.0015)  # the circle, not the 3.9 cm extent
+    assert np.hypot(got.held_center[0] - clean.held_center[0], got.held_center[1] - clean.held_center[1]) < 0.002

@@ -61,7 +61,10 @@ points, in the image and in the world, using only the recorded depth and camera 
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
-  :func:`opening_without_spout`); the functional part's half length along the grasp
+  :func:`opening_without_spout`; a rim with points beyond that circle but too few for a spout,
+  a learned mask's stray ``pour`` pixels, is that circle too: paper-inter-10's teapot rim, 4.8
+  cm by its extent, 3.5 cm by the circle, was pinched 13 mm down its shoulder and poured 10 %;
+  no GT rim on paper.yaml has such points); the functional part's half length along the grasp
   axis (horizontal). A held container's rim and body are cut at depth edges as the effect
   region is (with learned masks their radii were 5-7 cm too large; on GT masks nothing moves).
 * **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
@@ -321,12 +324,10 @@ SPOUT_MARGIN = 0.008
 SPOUT_FRACTION = 0.15
 
 
-def opening_without_spout(rim: np.ndarray, top: float) -> tuple[np.ndarray, float] | None:
-    """A teapot's ``pour`` region is its opening's rim *and* its spout: the centre and radius of
-    the opening alone, or ``None`` when no spout is seen. The rim's points within
-    :data:`OPENING_BAND` of the top are fitted by a circle (RANSAC over 3-point circles, fixed
-    seed, then least squares on its inliers); the region has a spout if at least
-    :data:`SPOUT_FRACTION` of all its points lie beyond that circle."""
+def opening_circle(rim: np.ndarray, top: float) -> tuple[np.ndarray, float] | None:
+    """The circle of a held container's opening: its ``pour`` points within :data:`OPENING_BAND`
+    of the top fitted by a circle (RANSAC over 3-point circles, fixed seed, then least squares
+    on its inliers); ``None`` with fewer than 10 such points or no fit."""
     band = rim[rim[:, 2] >= top - OPENING_BAND][:, :2]
     if len(band) < 10:
         return None
@@ -348,10 +349,22 @@ def opening_without_spout(rim: np.ndarray, top: float) -> tuple[np.ndarray, floa
         return None
     inl = band[np.abs(np.linalg.norm(band - best[0], axis=1) - best[1]) < OPENING_TOL]
     s = np.linalg.lstsq(np.c_[2 * inl, np.ones(len(inl))], (inl ** 2).sum(axis=1), rcond=None)[0]
-    centre, radius = s[:2], float(np.sqrt(s[2] + s[:2] @ s[:2]))
-    if float((np.linalg.norm(rim[:, :2] - centre, axis=1) > radius + SPOUT_MARGIN).mean()) < SPOUT_FRACTION:
+    return s[:2], float(np.sqrt(s[2] + s[:2] @ s[:2]))
+
+
+def beyond_opening(rim: np.ndarray, circle: tuple[np.ndarray, float]) -> float:
+    """Fraction of the rim's points farther than :data:`SPOUT_MARGIN` outside the circle."""
+    return float((np.linalg.norm(rim[:, :2] - circle[0], axis=1) > circle[1] + SPOUT_MARGIN).mean())
+
+
+def opening_without_spout(rim: np.ndarray, top: float) -> tuple[np.ndarray, float] | None:
+    """A teapot's ``pour`` region is its opening's rim *and* its spout: the centre and radius of
+    the opening alone (:func:`opening_circle`), or ``None`` when no spout is seen: the region
+    has a spout if at least :data:`SPOUT_FRACTION` of all its points lie beyond that circle."""
+    circle = opening_circle(rim, top)
+    if circle is None or beyond_opening(rim, circle) < SPOUT_FRACTION:
         return None
-    return centre, radius
+    return circle
 
 
 #: Fewest hole pixels over a target's opening that count as seen contents.
@@ -477,6 +490,10 @@ def affordance_points(
         spouted = opening_without_spout(rim, float(np.percentile(all_pts[:, 2], 99)))
         if spouted is not None:  # a teapot: the opening's circle, its spout left out
             held_center, held_opening = np.array([*spouted[0], 0.0]), spouted[1]
+        else:  # a learned rim with stray pixels off its opening's circle: the circle
+            circle = opening_circle(rim, float(np.percentile(all_pts[:, 2], 99)))
+            if circle is not None and beyond_opening(rim, circle) > 0.0:
+                held_center, held_opening = np.array([*circle[0], 0.0]), circle[1]
         body_region = (grasped.labels > 0) & (grasped.labels != AFFORDANCES.index("grasp"))
         if spouted is not None:  # nor its spout
             body_region = np.isin(grasped.labels, [AFFORDANCES.index("wrap-grasp"), AFFORDANCES.index("contain")])
