@@ -105,6 +105,17 @@ succeeds (1 bead). The remaining failures and their causes:
   it (then "physics unstable" in the climb), but planning with the narrower fingers changed
   the IK solutions elsewhere: kitchen-demo and relation-scoop went "physics unstable", 1/14;
   not kept.
+* Beads that do not roll (2026-12-14; ``sim.contents``' docstring has the figures): faceted
+  beads (icosahedra, or 80-face geodesic polyhedra, which rest on a plane tilted 15° where a
+  sphere rolls 0.4 m in 1 s) or spheres with an angular damping of 40–1000/s, on the 12 scoop
+  scenes + kitchen-demo + relation-scoop: the icosahedron 0/14 (was 4/14 with the rolling
+  spheres: inter-01 1 bead, inter-05 2, kitchen-demo 1, relation-scoop 1); the others, on
+  inter-01, inter-05, kitchen-demo and relation-scoop, at most 2/4 (200/s: inter-01 2 beads,
+  inter-05 4), and kitchen-demo and relation-scoop went "physics unstable" with every one: a
+  bead caught between the head riding up the wall and the wall cannot roll out, jams, and
+  throws spoon and bowl at 12–14 m/s. Not kept: this motion squeezes the beads against the
+  wall and relies on them rolling away; beads that do not roll would need a head that stays
+  clear of the wall by more than a bead.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
