@@ -218,3 +218,13 @@ def test_cut_leans_further_where_the_steepest_pitch_leaves_the_hand_on_the_table
     rel = press.matrix()[:3, :3] @ g.r.T  # the knife's rotation from rest
     tip_z = float((target + rel @ (tip0 - edge0))[2])
     assert tip_z > float((target + q30 @ (tip0 - edge0))[2]) + 0.015
+
+
+def test_an_obstacle_centred_in_the_held_containers_footprint_is_the_held_body() -> None:
+    # a learned method's second box of the held teapot: its points beyond the task box's mask
+    # give a cylinder 5 cm from the teapot's axis, inside its 5.6 cm body radius
+    ob = obst.Obstacle((0.4665, -0.146), 0.016, 0.057, "node 5")
+    held = SimpleNamespace(held_center=(0.470, -0.199, 0.0), held_body_radius=0.056)
+    assert obst.held_body(ob, held)
+    assert not obst.held_body(replace(ob, center=(0.40, -0.10)), held)  # a neighbour 11 cm away
+    assert not obst.held_body(ob, SimpleNamespace(held_center=(0.470, -0.199, 0.0), held_body_radius=0.0))  # no container

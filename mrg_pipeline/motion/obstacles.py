@@ -13,7 +13,9 @@ their nearest points along it; the top is the 98th percentile of their heights. 
 (top below :data:`MIN_TOP`: cloths, sponges, thin boards) are left out — a gripper brushing a
 cloth is not a collision that matters — and so is an object whose footprint holds the grasp
 point or the target's effect point (the held body or the target rests on or in it: a pan
-under an apple is a support, not an obstacle). Nothing here reads the simulator's state.
+under an apple is a support, not an obstacle), and one whose centre lies within the held
+container's observed footprint (:func:`held_body`: a duplicate detection of the held body).
+Nothing here reads the simulator's state.
 
 Check (:func:`hand_hits`): the Gen3 Lite hand is :data:`HAND_BOXES` in the tool frame (the
 planning model's gripper geoms); their surfaces are sampled every ~1 cm and a sample is in
@@ -129,6 +131,17 @@ def inside_footprint(ob: Obstacle, point: Sequence[float]) -> bool:
     return float(np.hypot(point[0] - ob.center[0], point[1] - ob.center[1])) <= ob.radius
 
 
+def held_body(ob: Obstacle, points) -> bool:
+    """Whether an obstacle's centre lies within the held container's observed footprint
+    (``held_center``, ``held_body_radius``): it is the held body itself, seen beyond its mask
+    (a learned method's second, larger box of paper-inter-02's teapot held the top of the
+    teapot that its task box cut off, and that 'obstacle' 5 cm from the teapot's axis blocked
+    every pour variant)."""
+    r = float(getattr(points, "held_body_radius", 0.0) or 0.0)
+    c = getattr(points, "held_center", None)
+    return r > 0 and c is not None and float(np.hypot(ob.center[0] - c[0], ob.center[1] - c[1])) < r
+
+
 def obstacles_from_graph(graph, recognition, capture, points) -> tuple[Obstacle, ...]:
     """Obstacles of the MRG's nodes other than the recognised edge's subject and object
     (module docstring). ``points`` are the affordance stage's :class:`AffordancePoints` (their
@@ -173,6 +186,8 @@ def obstacles_from_graph(graph, recognition, capture, points) -> tuple[Obstacle,
         if ob is None or ob.top < MIN_TOP:
             continue
         if inside_footprint(ob, points.grasp_point) or inside_footprint(ob, points.effect_point):
+            continue
+        if held_body(ob, points):
             continue
         out.append(ob)
     return tuple(out)
