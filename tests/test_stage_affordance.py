@@ -203,3 +203,19 @@ def test_stray_rim_pixels_off_a_held_containers_opening_circle_leave_its_opening
     assert clean.held_opening_radius == pytest.approx(0.031, abs=0.0015)  # extent: 31 px × 2 mm / 2
     assert got.held_opening_radius == pytest.approx(0.030, abs=0.0015)  # the circle, not the 3.9 cm extent
     assert np.hypot(got.held_center[0] - clean.held_center[0], got.held_center[1] - clean.held_center[1]) < 0.002
+
+
+def test_a_learned_blades_spill_onto_the_table_does_not_widen_it():
+    # a knife lying flat (2 mm a pixel): handle and blade seen 2.5 mm up, a learned mask's
+    # "cut" label spilling 3 px past the blade's edge onto the table (z = 0)
+    a, depth, tool, bowl = _tool_scene()
+    tool[14:26, 60:90] = a["cut"]
+    depth[20 + 14:20 + 26, 20 + 2:20 + 90] = 0.9975
+    depth[20 + 18:20 + 22, 20 + 2:20 + 60] = 0.9975
+    sub = PartMask(Box(20, 20, 139, 59), tool.copy())
+    ref = affordance_points(Relation.CUT, sub, bowl, _down_capture(depth))
+    tool[26:29, 60:90] = a["cut"]
+    got = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    assert ref.functional_half_width == pytest.approx(0.011, abs=0.0005)  # 11 px × 2 mm / 2
+    assert got.functional_half_width == pytest.approx(ref.functional_half_width, abs=1e-6)
+    assert got.functional_offset == pytest.approx(ref.functional_offset, abs=1e-6)

@@ -57,7 +57,10 @@ points, in the image and in the world, using only the recorded depth and camera 
   (99th percentile of its points' z); the target's floor (5th percentile of its effect
   region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
   effect region); the offset from the grasp point to the functional part's centroid and that
-  part's half width across the grasp axis; the held object's footprint centre (its points'
+  part's half width across the grasp axis (for cut, of the blade's points at least
+  :data:`BLADE_TABLE_BAND` above the table: a knife's blade lying flat is seen 2–3.5 mm up, and
+  a learned mask's spill past its edge, on the table, widened it by 3–5 mm on paper.yaml's
+  failing arnet cuts, putting the edge the press aims that much off); the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
@@ -419,6 +422,11 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
     return out
 
 
+#: A blade lying on the table is seen 2–3.5 mm up (its thickness): its ``cut`` points lower than
+#: this (m) are the table's, where a learned mask spills past the blade's edge.
+BLADE_TABLE_BAND = 0.001
+
+
 def _largest_blob(region: np.ndarray) -> np.ndarray:
     """The largest 8-connected blob of a region: a grasp region split in two (a mug's loop whose
     middle a learned mask labelled otherwise) has its middle in the gap, on the body."""
@@ -465,6 +473,8 @@ def affordance_points(
         # (paper-intra-07's knife blade was segmented as ``scoop``)
         f_region = (grasped.labels > 0) & ~np.isin(grasped.labels, [AFFORDANCES.index("grasp"), AFFORDANCES.index("wrap-grasp")])
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
+    if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
+        f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
     if len(g_pts) >= 3:
         centred = g_pts - g_pts.mean(axis=0)
         axis = np.linalg.svd(centred, full_matrices=False)[2][0]
