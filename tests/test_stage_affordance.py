@@ -219,3 +219,21 @@ def test_a_learned_blades_spill_onto_the_table_does_not_widen_it():
     assert ref.functional_half_width == pytest.approx(0.011, abs=0.0005)  # 11 px × 2 mm / 2
     assert got.functional_half_width == pytest.approx(ref.functional_half_width, abs=1e-6)
     assert got.functional_offset == pytest.approx(ref.functional_offset, abs=1e-6)
+
+
+def test_a_handles_axis_is_taken_outside_the_held_containers_body():
+    # a held pot seen from above (2 mm a pixel): rim radius 30 px (6 cm), a handle bar sticking
+    # out along +x beyond the body, and a learned mask's longer "grasp" strip running across
+    # the body along y next to it (4 cm away: one cluster): the union's principal axis is the
+    # strip's (y), the handle's is x
+    a, depth, _, bowl = _tool_scene()
+    yy, xx = np.mgrid[:120, :120]
+    r = np.hypot(yy - 60, xx - 60)
+    pot = np.zeros((120, 120), np.uint8)
+    pot[r < 29] = a["contain"]
+    pot[(r >= 29) & (r < 31)] = a["pour"]
+    pot[58:63, 95:111] = a["grasp"]
+    pot[35:86, 70:77] = a["grasp"]
+    pts = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), pot), bowl, _down_capture(depth))
+    assert pts.held_body_radius > 0
+    assert abs(pts.grasp_axis[0]) > 0.99

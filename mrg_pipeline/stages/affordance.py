@@ -36,7 +36,11 @@ points, in the image and in the world, using only the recorded depth and camera 
   where a learned mask shows none of it on a tool, its pixels that are neither ``grasp`` nor
   ``wrap-grasp`` (the working end under another label).
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
-  vector of the centred points with the largest singular value), signed to point from the
+  vector of the centred points with the largest singular value; for a held container's
+  ``grasp`` handle, of those outside its body's footprint, ``held_center`` and
+  ``held_body_radius``: paper-inter-02's learned handle region went on under the teapot's
+  rim, across its body, and tilted the axis of an upright handle 59° from vertical, taken for
+  a side loop; the GT handles' axes stay on the same side of 45°), signed to point from the
   grasp region toward the grasped object's functional part (or +x when there is none).
 * **Effect point**: the middle of the target's region the relation acts on: its ``contain``
   region (with its ``pour`` rim) for containers (scoop, pour, contain, dump), its surface
@@ -475,22 +479,6 @@ def affordance_points(
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
-    if len(g_pts) >= 3:
-        centred = g_pts - g_pts.mean(axis=0)
-        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
-    else:
-        axis = np.array([1.0, 0.0, 0.0])
-    toward = (f_pts.mean(axis=0) if len(f_pts) else all_pts.mean(axis=0)) - grasp_pt
-    if np.dot(axis, toward) < 0 or (not len(f_pts) and axis[0] < 0):
-        axis = -axis
-    offset = (f_pts.mean(axis=0) - grasp_pt) if len(f_pts) else np.zeros(3)
-    across = np.cross([0.0, 0.0, 1.0], axis)
-    across = across / (np.linalg.norm(across) or 1.0)
-    half_width = float(np.ptp(f_pts @ across) / 2) if len(f_pts) else 0.0
-    along = np.array([axis[0], axis[1], 0.0])
-    along = along / (np.linalg.norm(along) or 1.0)
-    half_length = float(np.ptp(f_pts @ along) / 2) if len(f_pts) else 0.0
-    tip = float((f_pts @ along).max() - f_pts.mean(axis=0) @ along) if len(f_pts) else 0.0
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _points(grasped, depth_connected(grasped, grasped.labels == AFFORDANCES.index("pour"), capture), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
@@ -510,6 +498,27 @@ def affordance_points(
         body = _points(grasped, depth_connected(grasped, body_region, capture), capture)
         if len(body):
             body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
+    axis_pts = g_pts
+    if g_name == "grasp" and body_radius > 0 and len(g_pts):
+        # a container's handle: the axis of its points outside the body's footprint (docstring)
+        out = g_pts[np.linalg.norm(g_pts[:, :2] - held_center[:2], axis=1) > body_radius]
+        axis_pts = out if len(out) >= 3 else g_pts
+    if len(axis_pts) >= 3:
+        centred = axis_pts - axis_pts.mean(axis=0)
+        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    else:
+        axis = np.array([1.0, 0.0, 0.0])
+    toward = (f_pts.mean(axis=0) if len(f_pts) else all_pts.mean(axis=0)) - grasp_pt
+    if np.dot(axis, toward) < 0 or (not len(f_pts) and axis[0] < 0):
+        axis = -axis
+    offset = (f_pts.mean(axis=0) - grasp_pt) if len(f_pts) else np.zeros(3)
+    across = np.cross([0.0, 0.0, 1.0], axis)
+    across = across / (np.linalg.norm(across) or 1.0)
+    half_width = float(np.ptp(f_pts @ across) / 2) if len(f_pts) else 0.0
+    along = np.array([axis[0], axis[1], 0.0])
+    along = along / (np.linalg.norm(along) or 1.0)
+    half_length = float(np.ptp(f_pts @ along) / 2) if len(f_pts) else 0.0
+    tip = float((f_pts @ along).max() - f_pts.mean(axis=0) @ along) if len(f_pts) else 0.0
     e_region, e_name = _union(target, EFFECT_PART[relation])
     e_pts = _points(target, depth_connected(target, e_region, capture), capture)
     t_pts = _points(target, target.labels > 0, capture)
