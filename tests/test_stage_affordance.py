@@ -187,15 +187,22 @@ def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
     assert pts.functional_offset[0] != 0.0
 
 
+def _container_from_above(a, inner: int, outer: int) -> np.ndarray:
+    """A 120-px crop of a held container seen from above: ``contain`` inside radius ``inner``
+    (px), its ``pour`` rim out to ``outer``."""
+    yy, xx = np.mgrid[:120, :120]
+    r = np.hypot(yy - 60, xx - 60)
+    out = np.zeros((120, 120), np.uint8)
+    out[r < inner] = a["contain"]
+    out[(r >= inner) & (r < outer)] = a["pour"]
+    return out
+
+
 def test_stray_rim_pixels_off_a_held_containers_opening_circle_leave_its_opening_radius():
     # a held mug seen from above (2 mm a pixel): its rim a ring of radius 15 px (3 cm), a learned
     # mask's stray "pour" patch beside it toward the handle stretches the rim's extent to 3.9 cm
     a, depth, _, bowl = _tool_scene()
-    yy, xx = np.mgrid[:120, :120]
-    r = np.hypot(yy - 60, xx - 60)
-    mug = np.zeros((120, 120), np.uint8)
-    mug[r < 14] = a["contain"]
-    mug[(r >= 14) & (r < 16)] = a["pour"]
+    mug = _container_from_above(a, 14, 16)
     mug[57:64, 88:104] = a["grasp"]
     clean = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), mug.copy()), bowl, _down_capture(depth))
     mug[57:64, 80:85] = a["pour"]
@@ -227,11 +234,7 @@ def test_a_handles_axis_is_taken_outside_the_held_containers_body():
     # the body along y next to it (4 cm away: one cluster): the union's principal axis is the
     # strip's (y), the handle's is x
     a, depth, _, bowl = _tool_scene()
-    yy, xx = np.mgrid[:120, :120]
-    r = np.hypot(yy - 60, xx - 60)
-    pot = np.zeros((120, 120), np.uint8)
-    pot[r < 29] = a["contain"]
-    pot[(r >= 29) & (r < 31)] = a["pour"]
+    pot = _container_from_above(a, 29, 31)
     pot[58:63, 95:111] = a["grasp"]
     pot[35:86, 70:77] = a["grasp"]
     pts = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), pot), bowl, _down_capture(depth))
