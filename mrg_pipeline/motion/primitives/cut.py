@@ -74,7 +74,12 @@ from mrg_pipeline.types import Pose
 #: a few cm turns the side-face bias by a few degrees only).
 CAMERA_POSITION = tuple(camera_pose().p)
 
-#: Press the blade edge to this fraction of the target's height (success: ≤ 20%).
+#: Press the blade edge to this fraction of the target's height (success: ≤ 20%). The outcomes
+#: hang on it, scene by scene, without a trend (``benchmarks/oracle_suite.py`` on the 12 cut
+#: scenes of paper.yaml, 2026-12-14): 0.1 gives 11/12 (paper-intra-11's knife turns ~10° in the
+#: fingers and its edge stops at 0.246); 0.0 11/12 (intra-11 passes at 0.189, intra-15's knife
+#: dropped), 0.04 11/12 (seen-07's food pushed 0.14 m), 0.06 11/12 (intra-15's pushed 0.23 m),
+#: 0.08 12/12 with intra-11 at 0.199. Not changed: a pass by 0.001 of the limit is no fix.
 CUT_DEPTH_FRACTION = 0.1
 DEFAULT_BLADE_HALF_WIDTH = 0.015
 #: Height of the edge over the target's top where the press starts (m).
