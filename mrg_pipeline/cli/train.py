@@ -42,6 +42,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-depth", action="store_true", help="affnet: RGB only (default: RGB + depth channels)")
     p.add_argument("--rpn-only-epochs", type=int, default=0,
                    help="train the RPN alone for the first N epochs, as the paper does (default 0: jointly from the start)")
+    p.add_argument("--color-jitter", type=float, default=0.0, metavar="P",
+                   help="arnet: probability per step of a random hue rotation, saturation and brightness change "
+                   "of the training image (default 0: off)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
     p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
@@ -65,6 +68,8 @@ def _body(argv: Sequence[str] | None) -> int:
         raise UnknownNameError(f"unknown model {args.model!r} (known: {', '.join(MODELS)})")
     if args.epochs is not None and args.epochs < 1:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
+    if not 0.0 <= args.color_jitter <= 1.0:
+        raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
     import torch
 
     from mrg_pipeline.models.train import TrainConfig, default_device, log_path, train
@@ -82,7 +87,7 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError("--device cuda asked but no CUDA device is available")
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
-                      rpn_only_epochs=args.rpn_only_epochs,
+                      rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200)
     meta = train(args.data, out, args.variant, cfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]

@@ -1,0 +1,31 @@
+"""mrg-train's command line: options reach the training config, bad values are one-line errors."""
+
+from __future__ import annotations
+
+import pytest
+
+import mrg_pipeline.models.train as train_module
+from mrg_pipeline.cli import train as train_cli
+
+
+def test_color_jitter_reaches_the_arnet_training_config(tmp_path, monkeypatch, capsys):
+    seen = {}
+
+    def fake_train(data, out, variant, cfg, **kwargs):
+        seen["cfg"] = cfg
+        return {"sha256": "sha256:00", "threshold": 0.5, "metrics": {"steps": 0, "train_subset": {}}}
+
+    monkeypatch.setattr(train_module, "train", fake_train)
+    argv = ["arnet", "--data", str(tmp_path), "--out", str(tmp_path / "a.safetensors"), "--color-jitter", "0.35", "--quiet"]
+    assert train_cli.main(argv) == 0
+    assert seen["cfg"].color_jitter == pytest.approx(0.35)
+    assert train_cli.main(argv[:-3] + ["--quiet"]) == 0
+    assert seen["cfg"].color_jitter == 0.0  # off by default, as the shipped model was trained
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("value", ["1.5", "-0.1"])
+def test_a_color_jitter_outside_zero_one_is_a_one_line_error(tmp_path, capsys, value):
+    assert train_cli.main(["arnet", "--data", str(tmp_path), "--color-jitter", value]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "--color-jitter" in err and len(err.splitlines()) == 1
