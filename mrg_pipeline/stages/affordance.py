@@ -239,6 +239,15 @@ EFFECT_DEPTH_STEP = 0.02
 EFFECT_KEEP_FRACTION = 0.05
 
 
+def _components(n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """The connected component of each of ``n`` nodes of the undirected graph with edges
+    ``rows[k]``–``cols[k]``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    return connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)), directed=False)[1]
+
+
 def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step: float = EFFECT_DEPTH_STEP,
                     keep: float = EFFECT_KEEP_FRACTION) -> np.ndarray:
     """The pixels of ``region`` (with depth) without the pieces split off by depth edges: a
@@ -247,9 +256,6 @@ def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step
     largest piece of its *blob* (its 8-connected part of the region, depth ignored) is dropped.
     Pixels past a learned mask's silhouette, whose depth is the background's, are such pieces;
     a blob apart from the rest (a can lid's opening seen beside its rim) is kept (module docstring)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     b = mask.box
     d = capture.depth[int(b.y0):int(b.y0) + region.shape[0], int(b.x0):int(b.x0) + region.shape[1]].astype(float)
     ok = region & (d > 0)
@@ -267,7 +273,7 @@ def depth_connected(mask: "PartMask", region: np.ndarray, capture: Capture, step
         rows.append(index[a][joined])
         cols.append(index[c][joined])
     r, c = np.concatenate(rows), np.concatenate(cols)
-    _, piece = connected_components(coo_matrix((np.ones(r.size), (r, c)), shape=(n, n)), directed=False)
+    piece = _components(n, r, c)
     sizes = np.bincount(piece)
     _, blob = cv2.connectedComponents(ok.astype(np.uint8), connectivity=8)
     blob_of = np.zeros(sizes.size, np.int64)  # a piece lies inside one blob
@@ -407,8 +413,6 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
     """The grasp region cleaned (module docstring): its pixels with depth, without the pieces
     :func:`depth_connected` drops, reduced to the cluster of its 3-D points (single linkage at
     :data:`GRASP_LINK`) with the most pixels. The region unchanged when nothing of it has depth."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     kept = depth_connected(mask, region, capture)
@@ -417,9 +421,7 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
         return region
     pts, _ = lift_pixels(u + mask.box.x0, v + mask.box.y0, capture)
     pairs = cKDTree(pts).query_pairs(GRASP_LINK, output_type="ndarray")
-    n = len(pts)
-    _, cluster = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
-                                      directed=False)
+    cluster = _components(len(pts), pairs[:, 0], pairs[:, 1])
     best = int(np.argmax(np.bincount(cluster)))
     out = np.zeros_like(region)
     out[v[cluster == best], u[cluster == best]] = True
