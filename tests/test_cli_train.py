@@ -12,7 +12,7 @@ def test_color_jitter_reaches_the_arnet_training_config(tmp_path, monkeypatch, c
     seen = {}
 
     def fake_train(data, out, variant, cfg, **kwargs):
-        seen["cfg"] = cfg
+        seen["cfg"], seen["model"] = cfg, kwargs["model_config"]
         return {"sha256": "sha256:00", "threshold": 0.5, "metrics": {"steps": 0, "train_subset": {}}}
 
     monkeypatch.setattr(train_module, "train", fake_train)
@@ -21,6 +21,9 @@ def test_color_jitter_reaches_the_arnet_training_config(tmp_path, monkeypatch, c
     assert seen["cfg"].color_jitter == pytest.approx(0.35)
     assert train_cli.main(argv[:-3] + ["--quiet"]) == 0
     assert seen["cfg"].color_jitter == 0.0  # off by default, as the shipped model was trained
+    assert seen["model"].input_scale == 0.5
+    assert train_cli.main(argv[:-3] + ["--input-scale", "1.0", "--quiet"]) == 0
+    assert seen["model"].input_scale == 1.0
     capsys.readouterr()
 
 
@@ -29,3 +32,10 @@ def test_a_color_jitter_outside_zero_one_is_a_one_line_error(tmp_path, capsys, v
     assert train_cli.main(["arnet", "--data", str(tmp_path), "--color-jitter", value]) != 0
     err = capsys.readouterr().err.strip()
     assert "--color-jitter" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("value", ["0", "3"])
+def test_an_input_scale_out_of_range_is_a_one_line_error(tmp_path, capsys, value):
+    assert train_cli.main(["arnet", "--data", str(tmp_path), "--input-scale", value]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "--input-scale" in err and len(err.splitlines()) == 1

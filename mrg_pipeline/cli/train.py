@@ -45,6 +45,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--color-jitter", type=float, default=0.0, metavar="P",
                    help="arnet: probability per step of a random hue rotation, saturation and brightness change "
                    "of the training image (default 0: off)")
+    p.add_argument("--input-scale", type=float, default=None, metavar="S",
+                   help="arnet: the 640×480 frame is resized by S before the backbone (default: ARNetConfig's 0.5)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
     p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
@@ -70,6 +72,8 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
     if not 0.0 <= args.color_jitter <= 1.0:
         raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
+    if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
+        raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
     import torch
 
     from mrg_pipeline.models.train import TrainConfig, default_device, log_path, train
@@ -89,7 +93,10 @@ def _body(argv: Sequence[str] | None) -> int:
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200)
-    meta = train(args.data, out, args.variant, cfg, restart=args.restart, progress=not args.quiet, device=device)
+    from mrg_pipeline.models.arnet import ARNetConfig
+
+    mcfg = ARNetConfig() if args.input_scale is None else ARNetConfig(input_scale=args.input_scale)
+    meta = train(args.data, out, args.variant, cfg, model_config=mcfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),
                       "steps": m["steps"], "train_subset": m["train_subset"], "log": str(log_path(out))}))
