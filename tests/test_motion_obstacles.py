@@ -134,6 +134,29 @@ def test_hand_hits_an_obstacle_under_it_only() -> None:
     assert obst.hand_hits(Pose.from_matrix(m), [ob]) is None
 
 
+def test_one_hand_model_sampled_for_obstacles_and_scoop() -> None:
+    """obstacles.hand_samples samples HAND_BOXES' surfaces (all: HAND_SAMPLES, the obstacle
+    check's); scoop's rim check samples the base and collar of the same boxes (not the fingers,
+    closed on the handle, which the tool's own samples check)."""
+    import sys
+
+    import mrg_pipeline.motion.primitives  # noqa: F401  (registers the scoop module)
+
+    scoop_mod = sys.modules["mrg_pipeline.motion.primitives.scoop"]
+    assert np.array_equal(obst.hand_samples(), obst.HAND_SAMPLES)
+    for i, (xs, ys, zs) in enumerate(obst.HAND_BOXES):
+        pts = obst.hand_samples((i,))
+        lo, hi = np.array([xs[0], ys[0], zs[0]]), np.array([xs[1], ys[1], zs[1]])
+        assert np.all(pts >= lo - 1e-12) and np.all(pts <= hi + 1e-12)
+        assert pts.min(axis=0) == pytest.approx(lo) and pts.max(axis=0) == pytest.approx(hi)
+        on_face = np.isclose(pts, lo).any(axis=1) | np.isclose(pts, hi).any(axis=1)
+        assert on_face.all()
+    assert np.array_equal(scoop_mod.HAND_POINTS, obst.hand_samples((obst.HAND_BASE, obst.HAND_COLLAR)))
+    tool = Pose((0.4, 0.1, 0.2), (0.0, 1.0, 0.0, 0.0))
+    assert obst.hand_points(tool) == pytest.approx(obst.hand_points(tool, obst.HAND_SAMPLES))
+    assert obst.hand_points(tool, scoop_mod.HAND_POINTS).shape == scoop_mod.HAND_POINTS.shape
+
+
 def test_held_points_are_carried_rigidly() -> None:
     pts = obst.held_points((0.3, 0.0, 0.01), (0.1, 0.0, 0.0), (1.0, 0.0, 0.0), 0.05)
     assert pts[0] == pytest.approx((0.3, 0.0, 0.01)) and pts[-1] == pytest.approx((0.45, 0.0, 0.01))

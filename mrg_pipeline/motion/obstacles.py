@@ -18,7 +18,8 @@ container's observed footprint (:func:`held_body`: a duplicate detection of the 
 Nothing here reads the simulator's state.
 
 Check (:func:`hand_hits`): the Gen3 Lite hand is :data:`HAND_BOXES` in the tool frame (the
-planning model's gripper geoms); their surfaces are sampled every ~1 cm and a sample is in
+planning model's gripper geoms); their surfaces are sampled every ~1 cm (:func:`hand_samples`,
+which scoop uses too) and a sample is in
 collision when it lies within an obstacle's cylinder grown by :data:`MARGIN` and below its top
 plus :data:`MARGIN`. Held-tool points (a polyline through the held body's observed grasp
 point, functional point and tip) are carried rigidly with the tool after the grasp and checked
@@ -50,12 +51,20 @@ MARGIN = 0.01
 
 #: The Gen3 Lite hand as boxes in the tool frame (m): (x range, y range, z range) of the
 #: gripper base (two boxes) and of the fingers closed on a handle (the planning model's
-#: geoms, robot_description / motion.model).
+#: geoms, robot_description / motion.model). From ``robot/gen3_lite.urdf``: the tool frame
+#: lies 0.130 m beyond END_EFFECTOR along its z, turned +π/2 about it, so the gripper base's
+#: 0.13 × 0.05 × 0.04 m box (END_EFFECTOR z 0.03–0.07) spans tool x ±0.065, y ±0.025,
+#: z −0.100 … −0.060 (:data:`HAND_BASE`); behind it the 0.04 m-radius collar (:data:`HAND_COLLAR`)
+#: and in front the fingers (:data:`HAND_FINGERS`). The one model of the hand: obstacle checks
+#: (:func:`hand_hits`), cut's hand height and scoop's rim check all use it
+#: (:func:`hand_samples`).
 HAND_BOXES: tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, float]], ...] = (
     ((-0.065, 0.065), (-0.025, 0.025), (-0.10, -0.06)),
     ((-0.04, 0.04), (-0.04, 0.04), (-0.14, -0.10)),
     ((-0.03, 0.03), (-0.01, 0.01), (-0.06, 0.01)),
 )
+#: Indices of :data:`HAND_BOXES`: the gripper base, its collar, the fingers.
+HAND_BASE, HAND_COLLAR, HAND_FINGERS = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -203,9 +212,16 @@ def _face_samples(lo: np.ndarray, hi: np.ndarray, step: float = 0.01) -> np.ndar
     return g[on]
 
 
-#: The hand's surface samples in the tool frame.
-HAND_SAMPLES = np.concatenate([_face_samples(np.array([b[0][0], b[1][0], b[2][0]]), np.array([b[0][1], b[1][1], b[2][1]]))
-                               for b in HAND_BOXES])
+def hand_samples(boxes: Sequence[int] | None = None, step: float = 0.01) -> np.ndarray:
+    """Surface samples (tool frame, m), about ``step`` apart, of :data:`HAND_BOXES` (all of them,
+    or those at the indices ``boxes``, e.g. ``(HAND_BASE, HAND_COLLAR)``)."""
+    chosen = range(len(HAND_BOXES)) if boxes is None else boxes
+    return np.concatenate([_face_samples(np.array([b[0][0], b[1][0], b[2][0]]), np.array([b[0][1], b[1][1], b[2][1]]), step)
+                           for b in (HAND_BOXES[i] for i in chosen)])
+
+
+#: The hand's surface samples in the tool frame (every box of :data:`HAND_BOXES`).
+HAND_SAMPLES = hand_samples()
 
 
 def points_hit(pts: np.ndarray, obstacles: Iterable[Obstacle], margin: float = MARGIN) -> Obstacle | None:
@@ -218,10 +234,11 @@ def points_hit(pts: np.ndarray, obstacles: Iterable[Obstacle], margin: float = M
     return None
 
 
-def hand_points(tool: Pose) -> np.ndarray:
-    """World points of the hand's surface samples with the tool frame at ``tool``."""
+def hand_points(tool: Pose, samples: np.ndarray | None = None) -> np.ndarray:
+    """World points of the hand's surface samples (:data:`HAND_SAMPLES`, or ``samples`` from
+    :func:`hand_samples`) with the tool frame at ``tool``."""
     m = tool.matrix()
-    return HAND_SAMPLES @ m[:3, :3].T + m[:3, 3]
+    return (HAND_SAMPLES if samples is None else samples) @ m[:3, :3].T + m[:3, 3]
 
 
 def hand_hits(tool: Pose, obstacles: Sequence[Obstacle], margin: float = MARGIN) -> Obstacle | None:

@@ -116,6 +116,12 @@ succeeds (1 bead). The remaining failures and their causes:
   throws spoon and bowl at 12–14 m/s. Not kept: this motion squeezes the beads against the
   wall and relies on them rolling away; beads that do not roll would need a head that stays
   clear of the wall by more than a bead.
+* One model of the hand (2026-12-14): the rim check's gripper samples were this module's own
+  box corners and 4 cm rings at tool z −0.10, −0.13, −0.17; they are now the 1 cm surface
+  samples of ``motion.obstacles.HAND_BOXES``' base and collar boxes (:data:`HAND_POINTS`; the
+  wrist ring at −0.17 is no longer sampled, the collar's square box holds the other two
+  rings). Same 14 scenes: unchanged, 2/12 (inter-01 1 bead, inter-05 2), kitchen-demo 1 bead,
+  relation-scoop 1 bead, every failure with the same reason and figures.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -133,6 +139,7 @@ import math
 
 import numpy as np
 
+from mrg_pipeline.motion.obstacles import HAND_BASE, HAND_COLLAR, hand_points, hand_samples
 from mrg_pipeline.motion.primitives.base import (
     UP,
     Grasp,
@@ -180,8 +187,8 @@ RIDE_SLOPE = math.radians(40.0)
 #: over the rim (m).
 HANDLE_DROP = 0.008
 RIM_CLEARANCE = 0.008
-#: Clearance of the gripper and wrist (:data:`HAND_POINTS`) over the target's rim, or beyond its
-#: opening's radius (m: the wall's thickness and a margin).
+#: Clearance of the gripper base and collar (:data:`HAND_POINTS`) over the target's rim, or
+#: beyond its opening's radius (m: the wall's thickness and a margin).
 HAND_CLEARANCE = 0.012
 HAND_OUTSIDE = 0.02
 #: Clearance of the head's back half and the handle from the target's wall (m).
@@ -209,26 +216,13 @@ TILT_DROP = 0.006
 DEFAULT_TIP = 0.025
 
 
-def _hand_sample_points() -> np.ndarray:
-    """Sample points of the gripper and wrist in the tool frame (m), from ``robot/gen3_lite.urdf``:
-    the tool frame lies 0.130 beyond END_EFFECTOR along its z, turned +π/2 about it, so the
-    gripper base's 0.13 × 0.05 × 0.04 m box (END_EFFECTOR z 0.03–0.07) spans tool x ±0.065,
-    y ±0.025, z −0.100 … −0.060; its 0.04 m-radius collar and the wrist behind it are sampled
-    as circles at tool z −0.10, −0.13 and −0.17."""
-    box = [(x, y, z) for x in (-0.065, -0.0325, 0.0, 0.0325, 0.065) for y in (-0.025, 0.025) for z in (-0.06, -0.10)]
-    ring = [(0.04 * math.cos(a), 0.04 * math.sin(a), z) for a in np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
-            for z in (-0.10, -0.13, -0.17)]
-    return np.array(box + ring)
-
-
-#: Sample points of the gripper and wrist in the tool frame (:func:`_hand_sample_points`).
-HAND_POINTS = _hand_sample_points()
-
-
-def _hand_points(tool) -> np.ndarray:
-    """:data:`HAND_POINTS` in the world for the tool frame at ``tool`` (a Pose)."""
-    m = tool.matrix()
-    return HAND_POINTS @ m[:3, :3].T + m[:3, 3]
+#: Sample points of the gripper base and its collar in the tool frame, from the one model of the
+#: hand (``motion.obstacles.HAND_BOXES``, :func:`~mrg_pipeline.motion.obstacles.hand_samples`),
+#: checked against the target's rim. The fingers' box is left out: the fingers are closed on the
+#: handle, which is checked with the tool's own samples (its underside :data:`HANDLE_DROP` below
+#: the tool's line, :data:`RIM_CLEARANCE` over the rim) and may pass lower over the rim than the
+#: hand's :data:`HAND_CLEARANCE`.
+HAND_POINTS = hand_samples((HAND_BASE, HAND_COLLAR))
 
 
 def _below_tip(theta: float, h: float, ell: float) -> float:
@@ -318,7 +312,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             if np.linalg.norm(q - c) > limit:
                 return False
         # the hand: above the rim, or outside the target's wall
-        hp = _hand_points(pose(p, z_tip, theta))
+        hp = hand_points(pose(p, z_tip, theta), HAND_POINTS)
         low = hp[:, 2] < rim + HAND_CLEARANCE
         return not np.any(low & (np.linalg.norm(hp[:, :2] - c[:2], axis=1) < R + HAND_OUTSIDE))
 
