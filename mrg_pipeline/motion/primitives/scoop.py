@@ -122,6 +122,27 @@ succeeds (1 bead). The remaining failures and their causes:
   wrist ring at −0.17 is no longer sampled, the collar's square box holds the other two
   rings). Same 14 scenes: unchanged, 2/12 (inter-01 1 bead, inter-05 2), kitchen-demo 1 bead,
   relation-scoop 1 bead, every failure with the same reason and figures.
+* Where the counted beads are (2026-12-14, the beads in the head's frame every 0.1 s, against
+  the scoop region: its ``scoop`` part's box, grown 3 mm sideways and 12 mm up, and the head's
+  interior): inter-09 (ladle in a wok, 7–16 counted from the tuck to climb2) has them all in
+  the front centimetre of the box, 0–12 mm above its bottom, and none in the ladle's interior
+  (at the front rim's outside, against the wall); by climb4 they lie 11–18 mm below the
+  head's front. seen-05 (spatula in a pan): at the ride 5 of the 8 counted rest on the
+  blade's front 7 mm; by climb4 they are pushed off ahead of the tip (14–20 mm beyond it,
+  pinned on the wall) and fall as the head leaves the wall (``scoop_up``).
+  Tried, not kept:
+  a ``reach`` at the climb's top (one more straight contact move, the tip 10 mm further
+  toward the wall) to get under them, on inter-01, -05, seen-05, -09, inter-09, kitchen-demo,
+  relation-scoop: inter-01 1 bead, inter-05 2, the others 0, kitchen-demo "dropped" (73 mm
+  drift), relation-scoop 0 beads. With 12 mm and an 8 mm rise (along the wall) on seen-05 the
+  beads' place in the head's frame did not change during the reach (the head, blocked by the
+  beads jammed against the wall, does not get closer; the grasp drift rose from 9.3 to
+  11.5 mm). Climbing to the rim (:data:`CLIMB_TOP` 1.0; inter-01, -05, kitchen-demo,
+  relation-scoop, seen-05): inter-01 0 beads, inter-05 2, kitchen-demo 1, relation-scoop
+  "dropped" (352 mm), seen-05 0. Flat heads (seen-05, -09, intra-05, -09, -13) lifted out
+  right after the level, without the climb (the spatula's beads lay on its blade at the ride;
+  the climb pushed them off), on all 14: unchanged, 2/12 (inter-01 1 bead, inter-05 2),
+  kitchen-demo 1, relation-scoop 1; the flat heads still 0 beads (intra-09 "dropped", 98 mm).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
