@@ -1,7 +1,8 @@
-"""What every console script shares: one-line errors and exit codes."""
+"""What every console script shares: one-line errors, exit codes and argparse value types."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 from typing import Callable, Sequence
 
@@ -18,3 +19,14 @@ def run_main(prog: str, body: Callable[[Sequence[str] | None], int], argv: Seque
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an integer >= 1 (jobs, cut-offs, counts)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return v

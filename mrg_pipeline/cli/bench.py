@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn, Sequence
 
-from mrg_pipeline.cli._common import run_main
+from mrg_pipeline.cli._common import positive_int, run_main
 from mrg_pipeline.errors import MrgError
 
 PROG = "mrg-bench"
@@ -37,16 +37,6 @@ class UsageError(MrgError):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{message} (see {PROG} --help)")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return v
 
 
 def _seconds(text: str) -> float:
@@ -70,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", metavar="LIST",
                    help=f"comma-separated methods among {', '.join(METHODS)} (with --from-archive: default each "
                         "episode's own)")
-    p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--jobs", type=positive_int, default=None, metavar="N",
                    help="episodes at once (default 1 locally; with --ray the cluster's CPUs)")
     p.add_argument("--ray", metavar="ADDRESS", help="run each episode as a task on this Ray cluster (HOST:PORT or auto)")
     p.add_argument("--out", type=Path, metavar="DIR",

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn, Sequence
 
-from mrg_pipeline.cli._common import run_main
+from mrg_pipeline.cli._common import positive_int, run_main
 from mrg_pipeline.errors import MrgError
 
 PROG = "mrg-score"
@@ -67,16 +67,6 @@ def _finite(text: str) -> float:
     return v
 
 
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return v
-
-
 def _by(text: str) -> tuple[str, ...]:
     from mrg_pipeline.scoring.tables import GROUP_KEYS
 
@@ -94,7 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--k", type=_int_list, default=(1, 3), metavar="K,…", help="recall cut-offs (default 1,3)")
     p.add_argument("--iou", type=_unit, default=None, metavar="T",
                    help="IoU threshold of matching (default 0.5, inclusive); also re-decides recognition")
-    p.add_argument("--per-pair", type=_positive, default=None, metavar="K",
+    p.add_argument("--per-pair", type=positive_int, default=None, metavar="K",
                    help="graph constraint: keep the K best relations per ordered pair first")
     p.add_argument("--mrg-threshold", type=_finite, default=None, metavar="T",
                    help="re-decide recognition with this MRG edge-score threshold")
@@ -105,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
                         "default split,method)")
     p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the overall grouped bar chart")
-    p.add_argument("--jobs", type=_positive, default=None, metavar="N", help="reading processes (default: CPUs)")
+    p.add_argument("--jobs", type=positive_int, default=None, metavar="N", help="reading processes (default: CPUs)")
     p.add_argument("--strict", action="store_true",
                    help="exit 1 when any path or file is missing, partial or unreadable")
     return p

@@ -198,7 +198,7 @@ def train_affnet(data_dir: str | Path, out: str | Path, config: AffTrainConfig =
     """Train (or resume) AffNet and write its checkpoint; returns the checkpoint's metadata."""
     from tqdm import tqdm
 
-    from mrg_pipeline.models.train import _truncate_log, log_path
+    from mrg_pipeline.models.train import log_path, start_or_resume
 
     out = Path(out)
     if out.suffix != ".safetensors":
@@ -219,20 +219,7 @@ def train_affnet(data_dir: str | Path, out: str | Path, config: AffTrainConfig =
     run_id = json.loads(json.dumps({"model": MODEL_NAME, "model_config": mcfg.to_dict(), "train_config": identity,
                                     "data_hash": data.data_hash, "images": len(data.records)}))
     logp = log_path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    start_epoch, start_pos, step = 0, 0, 0
-    if restart:
-        for p in (*ckpt.resume_paths(out), logp):
-            p.unlink(missing_ok=True)
-    else:
-        info = ckpt.read_state_info(out)
-        if info is not None:
-            if info.get("run") != run_id:
-                raise MrgError(f"{ckpt.resume_paths(out)[1]} is the state of another training run (other data or "
-                               "settings); pass --restart to start over or choose another --out")
-            info = ckpt.load_state(out, net, opt, kind=MODEL_NAME)
-            start_epoch, start_pos, step = info["epoch"], info["position"], info["step"]
-            _truncate_log(logp, step)
+    start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, MODEL_NAME, "data or settings")
     n = len(cache)
     bs = config.batch_size
     per_epoch = math.ceil(n / bs)

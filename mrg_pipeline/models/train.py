@@ -118,6 +118,31 @@ def log_path(out: Path) -> Path:
     return out.with_name(out.with_suffix("").name + ".log.jsonl")
 
 
+def start_or_resume(out: Path, run_id: dict[str, Any], net: torch.nn.Module, opt: torch.optim.Optimizer,
+                    restart: bool, kind: str, identity: str) -> tuple[int, int, int]:
+    """``(epoch, position in the epoch, step)`` a training run writing ``out`` starts from.
+
+    With ``restart`` the resume state and the log beside ``out`` are removed and the run starts
+    at 0. Otherwise a resume state of the same run (``run_id``: model and training settings and
+    the data's hash, named ``identity`` in the error) is loaded into ``net`` and ``opt`` and the
+    log is cut back to its step; the state of another run is a one-line error."""
+    logp = log_path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if restart:
+        for p in (*ckpt.resume_paths(out), logp):
+            p.unlink(missing_ok=True)
+        return 0, 0, 0
+    info = ckpt.read_state_info(out)
+    if info is None:
+        return 0, 0, 0
+    if info.get("run") != json.loads(json.dumps(run_id)):
+        raise MrgError(f"{ckpt.resume_paths(out)[1]} is the state of another training run (other {identity}); "
+                       "pass --restart to start over or choose another --out")
+    info = ckpt.load_state(out, net, opt, kind=kind)
+    _truncate_log(logp, info["step"])
+    return info["epoch"], info["position"], info["step"]
+
+
 def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config: TrainConfig = TrainConfig(),
           model_config: ARNetConfig | None = None, restart: bool = False, progress: bool = True,
           device: torch.device | None = None) -> dict[str, Any]:
@@ -140,20 +165,7 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
     run_id = {"variant": variant, "model_config": mcfg.to_dict(), "train_config": identity, "data_hash": data.data_hash,
               "images": len(data.records)}
     logp = log_path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    start_epoch, start_pos, step = 0, 0, 0
-    if restart:
-        for p in (*ckpt.resume_paths(out), logp):
-            p.unlink(missing_ok=True)
-    else:
-        info = ckpt.read_state_info(out)
-        if info is not None:
-            if info.get("run") != json.loads(json.dumps(run_id)):
-                raise MrgError(f"{ckpt.resume_paths(out)[1]} is the state of another training run (other data, variant or "
-                               "settings); pass --restart to start over or choose another --out")
-            info = ckpt.load_state(out, net, opt)
-            start_epoch, start_pos, step = info["epoch"], info["position"], info["step"]
-            _truncate_log(logp, step)
+    start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, "arnet", "data, variant or settings")
     ds = ARNetDataset(data.records, mcfg.input_scale)
     n = len(ds)
     total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
