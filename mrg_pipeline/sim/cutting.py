@@ -79,7 +79,9 @@ EDGE_LOCAL = np.array([0.0, -1.0, 0.0])
 #: The blade plane's normal in its object frame (blades lie flat in the library).
 FACE_NORMAL_LOCAL = np.array([0.0, 0.0, 1.0])
 #: Share of the food's velocity across the blade plane (relative to the blade) that the
-#: blade's faces take out per step (≤ 1 keeps the explicit force stable).
+#: blade's faces take out per step (≤ 1 keeps the explicit force stable for the food; not for
+#: a knife slipping in the pads, whose free effective mass at the edge is 9–26 g: see the note
+#: at ``motion.primitives.cut.CUT_DEPTH_FRACTION``).
 FACE_HOLD = 0.5
 #: The faces' hold is at most this share of the food's cut resistance.
 FACE_LIMIT = 0.5

@@ -80,6 +80,20 @@ CAMERA_POSITION = tuple(camera_pose().p)
 #: fingers and its edge stops at 0.246); 0.0 11/12 (intra-11 passes at 0.189, intra-15's knife
 #: dropped), 0.04 11/12 (seen-07's food pushed 0.14 m), 0.06 11/12 (intra-15's pushed 0.23 m),
 #: 0.08 12/12 with intra-11 at 0.199. Not changed: a pass by 0.001 of the limit is no fix.
+#: Why intra-11's knife turns (diagnosed 2026-12-14, nothing changed): no contact but the pads
+#: (handle, hand clear of apple and table); it turns 11° about the closing axis (tool x) during
+#: the press, in step-to-step chatter of the blade across its plane (u·n ±0.2 m/s, ω ±5 rad/s
+#: each 2 ms step). ``sim.cutting``'s explicit face hold (gain FACE_HOLD·m_food/dt, 0.5·218 g)
+#: far exceeds the knife's free effective mass at the edge (26 g; 9 g for intra-15's), so once
+#: the pinch slips the force flips sign every step at its limits (face ±2 N plus ±3 N of the
+#: resistance's own across-blade part), ~5 N at 80 mm from the pinch = 0.45 N·m > the pads'
+#: ~0.37 N·m torsional hold, and the knife ratchets round. Tried and reverted: resistance along
+#: the in-plane feed and/or face gain by the pair's reduced effective mass fix intra-11 (0.11–0.19)
+#: but intra-15's 62 g tomato then rolls off (0.25–0.36 m; its hold needs the strong gain) and
+#: seen-07 / inter-03 break (9/12–10/12); GRASP_SHIFT_MAX 0.06 (lever 80→55 mm) 0.121 but 8/12
+#: (seen-15, inter-07 slip); a press in 1 cm steps 0 but intra-15 pushed 0.21 m. inter-03 passes
+#: only because its hand stalls on the basket and the lemon lifts on the blade (0 at the end).
+#: A fix needs an implicit (constraint-like) face hold, stable for both bodies.
 CUT_DEPTH_FRACTION = 0.1
 DEFAULT_BLADE_HALF_WIDTH = 0.015
 #: Height of the edge over the target's top where the press starts (m).
