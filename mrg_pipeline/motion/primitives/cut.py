@@ -92,7 +92,8 @@ CAMERA_POSITION = tuple(camera_pose().p)
 #: but intra-15's 62 g tomato then rolls off (0.25–0.36 m; its hold needs the strong gain) and
 #: seen-07 / inter-03 break (both: 9/12; each alone: ≤ 10/12); GRASP_SHIFT_MAX 0.06 (lever
 #: 80→55 mm): intra-11 0.121 but 8/12 (seen-15, inter-07 slip, seen-11 pushed, inter-03 0.249);
-#: a press in 1 cm steps: intra-11 0 but intra-15 pushed 0.21 m. inter-03 passes
+#: a press in 1 cm steps: intra-11 0 but intra-15 pushed 0.21 m; the across-blade force low-passed
+#: (α 0.25, 0.5): intra-11 0, 0.029 but intra-15 pushed 0.28 m, seen-07 flung. inter-03 passes
 #: only because its hand stalls on the basket and the lemon lifts on the blade (0 at the end).
 #: A fix needs an implicit (constraint-like) face hold, stable for both bodies.
 CUT_DEPTH_FRACTION = 0.1
