@@ -145,8 +145,8 @@ succeeds (1 bead). The remaining failures and their causes:
   kitchen-demo 1, relation-scoop 1; the flat heads still 0 beads (intra-09 "dropped", 98 mm).
   A lower dip (:data:`PUSH_CLEARANCE`, all 14), so that the front rim meets the beads below
   their centres: 1 mm: 3/12 (inter-01 2 beads, inter-05 3, inter-13 1) but kitchen-demo
-  "physics unstable" (6.2 m/s), relation-scoop "dropped", seen-09 and intra-01 lost their
-  tools, intra-13 unreachable (``level``: wrist singularity); 1.5 mm: 1/12 (inter-05 2),
+  "physics unstable" (6.2 m/s), relation-scoop "dropped", seen-09 "grasp slipped", intra-01
+  "dropped", intra-13 unreachable (``level``: wrist singularity); 1.5 mm: 1/12 (inter-05 2),
   kitchen-demo and relation-scoop "physics unstable" (15.7, 7.4 m/s). Not kept (2 mm).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
