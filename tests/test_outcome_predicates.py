@@ -51,6 +51,20 @@ def test_cut_depth_and_motion():
     assert measure(Relation.CUT, Triplet(2, Relation.CUT, 3), OBJECTS, never)["blade_depth_fraction"] == 1.0
 
 
+def test_cut_depth_is_measured_from_the_table_not_in_a_lifted_food():
+    # the blade stays 0.6 of the apple's height up while the apple is lifted 2 cm on it and
+    # tipped 90° (in the apple's own frame the blade then lies near its base)
+    height = APPLE.model.height
+    blade_low = min(v[:, 2].min() for v in [p.vertices for p in KNIFE.model.parts if p.affordance == "cut"])
+    over = Pose((0.5, -0.1, 0.6 * height - blade_low))
+    s, c = np.sin(np.pi / 4), np.cos(np.pi / 4)
+    tipped = Pose((0.5, -0.1 - 0.5 * height, 0.02 + 0.5 * height), (c, s, 0.0, 0.0))  # 90° about x
+    trace = Trace((sample(0), sample(1, dict(AT, knife_2=over)), sample(2, dict(AT, knife_2=over, apple_3=tipped))),
+                  np.zeros(0, int), np.zeros(0, int))
+    m = measure(Relation.CUT, Triplet(2, Relation.CUT, 3), OBJECTS, trace)
+    assert m["blade_depth_fraction"] == pytest.approx(0.6, abs=1e-6)
+
+
 def test_contain_centre_and_rest():
     bottom = BOWL.model.interior.z_bottom
     inside = dict(AT, apple_3=Pose((0.4, 0.1, bottom)))

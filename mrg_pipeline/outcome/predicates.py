@@ -13,8 +13,11 @@ point p (world) is in an object's frame as ``T⁻¹ p`` with T the object's reco
   share inside the object's interior (grown 3 mm, a bead radius) at the last sample.
 * **cut** ``blade_depth_fraction``: the lowest point of the subject's ``cut`` part (its
   vertices and points every 3 mm along its mesh edges) that came inside the object's
-  footprint box, over all samples, as a fraction of the object's height
-  (0 = the table, 1 = its top; 1 when the blade never came over it); ``object_motion_m``: the
+  footprint box, over all samples, as a fraction of the object's height, measured in the
+  world's z from where the object's base rested at the first sample (0 = the table, 1 = its
+  top; 1 when the blade never came over it). Measured in the object's own frame instead, a
+  food lifted and tipped on the blade as it is withdrawn read 0 with the blade never below
+  0.6 of its height (paper-inter-03's lemon, 2026-12-14); ``object_motion_m``: the
   object's horizontal displacement from the first to the last sample.
 * **contain** ``centre_inside``: 1 when the object's centre (its frame origin lifted by half
   its height) lies in the subject's interior at the last sample, else 0; ``final_speed_mps``:
@@ -138,13 +141,14 @@ def measure(relation: Relation, task: Triplet, objects: Sequence[SceneObject], t
     if relation is Relation.CUT:
         lo, hi = _footprint_box(obj)
         blade_v = _blade_points(subject)
+        base_z = float(first.object_poses[obj.name].p[2])
         lowest = np.inf
         for s in trace.samples:
             world = blade_v @ s.object_poses[subject.name].matrix()[:3, :3].T + s.object_poses[subject.name].matrix()[:3, 3]
             local = to_frame(s.object_poses[obj.name], world)
             over = np.all((local[:, :2] >= lo[:2]) & (local[:, :2] <= hi[:2]), axis=1)
             if over.any():
-                lowest = min(lowest, float(local[over, 2].min()))
+                lowest = min(lowest, float(world[over, 2].min()) - base_z)
         height = max(float(obj.model.height), 1e-6)
         fraction = 1.0 if not np.isfinite(lowest) else float(np.clip(lowest / height, 0.0, 1.0))
         moved = np.linalg.norm(np.array(last.object_poses[obj.name].p[:2]) - np.array(first.object_poses[obj.name].p[:2]))
