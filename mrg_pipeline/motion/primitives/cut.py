@@ -94,7 +94,8 @@ CAMERA_POSITION = tuple(camera_pose().p)
 #: 80→55 mm): intra-11 0.121 but 8/12 (seen-15, inter-07 slip, seen-11 pushed, inter-03 0.249);
 #: a press in 1 cm steps: intra-11 0 but intra-15 pushed 0.21 m; the across-blade force low-passed
 #: (α 0.25, 0.5): intra-11 0, 0.029 but intra-15 pushed 0.28 m, seen-07 flung. inter-03 passes
-#: only because its hand stalls on the basket and the lemon lifts on the blade (0 at the end).
+#: only because its hand stalls on the basket and the lemon lifts on the blade (0 at the end;
+#: the predicate now measures from the table, and it fails at 0.546: 10/12 at this value).
 #: A fix needs an implicit (constraint-like) face hold, stable for both bodies.
 CUT_DEPTH_FRACTION = 0.1
 DEFAULT_BLADE_HALF_WIDTH = 0.015
