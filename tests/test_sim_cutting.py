@@ -1,7 +1,9 @@
 """Real SAPIEN: the cutting model (mrg_pipeline.sim.cutting). A kinematic knife driven at a set
 velocity passes its blade into an apple without pushing it,
 while its handle pushes the apple away; the resistance opposes the edge's advance, acts on the
-food with the opposite sign, and is zero outside the food or when the edge moves out of it."""
+food with the opposite sign, and is zero outside the food or when the edge moves out of it;
+the faces' hold (a PhysX damping drive) carries the food across the blade's plane with the
+blade, within its bound, and exists only while the blade is in the food."""
 
 from __future__ import annotations
 
@@ -27,13 +29,17 @@ def _models():
     return knife, apple
 
 
-def _world(knife_pose: Pose, apple_gravity: bool = True, ground: bool = True):
+def _world(knife_pose: Pose, apple_gravity: bool = True, ground: bool = True, friction: bool = True):
     knife_m, apple_m = _models()
     scene = sapien.Scene()
     scene.set_timestep(DT)
+    slick = None if friction else sapien.physx.PhysxMaterial(0.0, 0.0, 0.0)
     if ground:
-        scene.add_ground(0.0)
+        scene.add_ground(0.0, material=slick)
     apple = build_object(scene, apple_m, Pose((0.0, 0.0, 0.0)), "apple")
+    if slick is not None:  # only the faces' hold can move the apple across the blade
+        for shape in apple.body.collision_shapes:
+            shape.set_physical_material(slick)
     if not apple_gravity:
         apple.body.set_disable_gravity(True)
     knife = build_object(scene, knife_m, knife_pose, "knife")
@@ -94,8 +100,7 @@ def test_blade_passes_into_the_apple_without_pushing_it() -> None:
     speed = 0.1
     _drive(scene, knife, model, (speed, 0.0, 0.0), int(dist / speed / DT))
     assert model.state.engaged_steps > 50  # the blade really was inside the apple
-    # moving lengthwise, not edge-first: no cut resistance (only the faces' hold against the
-    # apple's jitter across the blade)
+    # moving lengthwise, not edge-first: no cut resistance
     assert model.state.max_force_n < 0.05 * cutting.cut_resistance(apple.model)
     assert np.linalg.norm(np.array(apple.entity.pose.p) - start) < 0.002
 
@@ -136,8 +141,8 @@ def test_resistance_opposes_the_edge_and_is_zero_outside() -> None:
     assert len(inside) > 100
     r = cutting.cut_resistance(apple.model)
     for f, _ in inside:
-        assert np.hypot(f[0], f[1]) < 0.05 * r  # against the blade's (vertical) motion; the faces'
-        # hold across the blade only damps the apple's jitter
+        assert np.hypot(f[0], f[1]) < 0.05 * r  # against the blade's (vertical) motion (the
+        # faces' hold is the solver's drive, not part of this force)
         assert 0.0 < f[2] <= r * (1 + 1e-6)  # up, against the edge moving down
     assert inside[-1][0][2] == pytest.approx(r, rel=1e-5)  # 8 cm/s ≥ V_REF: the full resistance
     # the edge moving back up, out of the cut, meets none (from the step after it turned: a
@@ -158,3 +163,53 @@ def test_the_food_gets_the_opposite_force() -> None:
     assert impulse > 0.002
     momentum = apple.body.mass * float(apple.body.linear_velocity[2])
     assert momentum == pytest.approx(-impulse, rel=0.05)
+
+
+
+#: The blade's normal in the world for EDGE_DOWN_Q (the knife's local z).
+NORMAL = np.array([0.0, -1.0, 0.0])
+
+
+def _embedded():
+    """The apple on a frictionless ground, the knife's edge pressed about 3 cm into it and still
+    advancing (the faces' hold on)."""
+    knife_m, apple_m = _models()
+    scene, knife, apple, model = _world(_edge_over_apple(knife_m, apple_m, 0.005), friction=False)
+    for _ in range(300):
+        scene.step()
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 500)
+    assert model.pairs[0].drive is not None and model.state.face_steps > 200
+    return scene, knife, apple, model
+
+
+def test_faces_take_the_velocity_across_the_blade_out_in_a_step() -> None:
+    scene, knife, apple, model = _embedded()
+    apple.body.set_linear_velocity((np.asarray(apple.body.linear_velocity) + 0.01 * NORMAL).astype(np.float32))
+    apple.body.set_angular_velocity((np.asarray(apple.body.angular_velocity) + 1.0 * NORMAL).astype(np.float32))
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 1)
+    # within the bounds (1.5 g·m/s against 4 g·m/s a step; ~0.1 against ~0.14 g·m²/s): all out
+    assert abs(float(np.asarray(apple.body.linear_velocity) @ NORMAL)) < 5e-4
+    assert abs(float(np.asarray(apple.body.angular_velocity) @ NORMAL)) < 0.05
+
+
+def test_faces_hold_is_bounded() -> None:
+    scene, knife, apple, model = _embedded()
+    v0 = 1.0  # far more than one step's bound can take out
+    apple.body.set_linear_velocity((np.asarray(apple.body.linear_velocity) + v0 * NORMAL).astype(np.float32))
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 1)
+    taken = apple.body.mass * (v0 - float(np.asarray(apple.body.linear_velocity) @ NORMAL))
+    bound = cutting.FACE_LIMIT * cutting.cut_resistance(apple.model) * DT
+    assert 0.9 * bound < taken <= 1.01 * bound
+
+
+def test_faces_drive_exists_only_while_the_blade_is_in_the_food() -> None:
+    knife_m, apple_m = _models()
+    scene, knife, _, model = _world(_edge_over_apple(knife_m, apple_m, 0.01))
+    for _ in range(300):
+        scene.step()
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 10)
+    assert model.pairs[0].drive is None  # edge still above the apple
+    _drive(scene, knife, model, (0.0, 0.0, -0.05), 300)
+    assert model.pairs[0].drive is not None
+    _drive(scene, knife, model, (0.0, 0.0, 0.05), 400)  # back out, above the apple
+    assert model.pairs[0].drive is None

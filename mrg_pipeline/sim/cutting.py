@@ -1,7 +1,7 @@
 """Cutting model: a blade passes into a food against a resisting force (DESIGN §7, *cut*).
 
 Rigid-body PhysX cannot fracture a body, so a knife pressed on an apple would stop on its top.
-Cutting is therefore modelled explicitly, in two parts:
+Cutting is therefore modelled explicitly, in three parts:
 
 1. **Collision filtering** (:func:`configure_collision_groups`, applied when a body is built in
    :mod:`mrg_pipeline.sim.objects`): the collision shapes of a blade (the shapes of an object
@@ -42,17 +42,58 @@ Cutting is therefore modelled explicitly, in two parts:
    drives, it acts as a damping ``R / V_REF`` below ``V_REF`` only). Outside the food, or
    when the edge stands still or moves out of the food, this force is zero.
 
-3. **Faces** (same call): while the edge cuts (``v_e > 0``) the blade holds the food across
-   the blade's plane (normal ``n̂ = R_k`` :data:`FACE_NORMAL_LOCAL`), as the cut's walls do:
-   ``−clip(FACE_HOLD · m_f / dt · (v · n̂), ±FACE_LIMIT · R) n̂`` is added to ``F`` (the
-   food's mass ``m_f``; ``FACE_HOLD`` ≤ 1 takes at most that share of the relative velocity
-   across the blade out in one step, so the explicit force is stable). Without it a light
-   round food rolled about the embedded blade under the edge's push; held while the blade
-   came back out too, a tomato was flung off the table. Not modelled: the faces' friction
-   along the plane, and slicing (a lengthwise draw only tilts ``u`` once ``v_e > 0``).
+3. **Faces** (same call): while the edge cuts (``v_e > 0``) the cut's walls hold the food
+   against the blade's faces: across the blade's plane (normal ``n̂ = R_k``
+   :data:`FACE_NORMAL_LOCAL`) and against turning about ``n̂`` (the slit turning within the
+   blade's plane, which the embedded edge and spine would have to cut sideways). Without a
+   hold a light round food rolled about the embedded blade under the edge's push; held
+   while the blade came back out too, a tomato was flung off the table; held across the plane
+   alone, paper-intra-15's 62 g tomato was spun about ``n̂`` by the edge's off-centre push
+   (20 rad/s; 8 rad/s under the former explicit hold, which let it turn back) and carried
+   0.27 m off, hence the hold about ``n̂``. The hold is a constraint that
+   PhysX's solver resolves, not an explicit force: a :class:`sapien.physx.PhysxDriveComponent`
+   (a PxD6Joint with all six axes free) from the knife to the food, its frame at ``p`` on both
+   bodies (re-anchored before every step) with x along ``n̂``, stiffness 0, damping
+   :data:`FACE_DAMPING` along x and :data:`FACE_TWIST_DAMPING` about x, and limits
+   ``|f| ≤ FACE_LIMIT · R`` and ``|τ| ≤ FACE_LIMIT · R · a`` (``a`` half the length of the
+   blade inside the food, the lever of that force at the slit's ends). Its gains are zero
+   while the edge does not advance. With ``J`` the constraint's row (the relative velocity
+   ``v · n̂`` at ``p``, or the relative angular velocity about ``n̂``), ``m = (J M⁻¹ Jᵀ)⁻¹``
+   the effective mass (inertia) of the two bodies along it, as the solver sees them with
+   all other constraints (the pads' contacts on the knife, the table's on the food), and
+   ``c`` the damping, the solver finds the impulse ``λ = −c·dt·(J v⁺)`` from the velocity at
+   the *end* of the step, ``J v⁺ = J v⁻ + λ / m``, so
 
-The forces are applied with ``add_force_at_point`` (PhysX clears them after each step);
-nothing is welded, teleported or made kinematic.
+       ``J v⁺ = J v⁻ · m / (m + c·dt)``,   ``|λ| ≤ FACE_LIMIT · R · dt``  (resp. ``· a``),
+
+   a factor in (0, 1) for every mass and every ``c``: the relative velocity across the blade
+   decays and never changes sign. The explicit hold that this replaces,
+   ``−clip(k · (v · n̂), ±FACE_LIMIT · R) n̂`` with ``k = 0.5 · m_food / dt``, scaled the same
+   velocity by ``1 − k·dt / m``: 0.5 for the food alone, but −3.2 for a knife slipping in the
+   pads (26 g free at the edge against the 218 g apple of paper-intra-11), so the force
+   flipped sign every 2 ms step at its limits and ratcheted the knife 11° round in the
+   fingers (the edge stopped at 0.254 of the apple's height; 0.118 with the drive). With
+   ``c·dt`` (20 kg; 0.02 kg·m²) ≫ ``m`` (≤ 0.26 kg; ≤ 1.1e-3 kg·m²) the hold takes the
+   relative velocity out within a step until it needs more than the bound. It is not a weld:
+   one linear axis and one angular axis, damping only (no relative position or angle is
+   restored: the food may end anywhere across the blade), each force- or torque-bounded, on
+   only while the edge advances; the food slides freely along the blade's plane (no faces'
+   friction), turns freely about the in-plane axes (the faces' resistance to that is not
+   modelled) and is pushed along ``−F``. A PhysX joint turns off contacts between its two
+   bodies (measured: a box falls through another it is jointed to, even with the drive
+   disabled; removing the drive restores the contacts), so the drive exists only while blade points are in the food and no other part of
+   the tool (its handle: :func:`other_hull_points`, sampled along their hull edges) is within
+   :data:`FACE_CLEARANCE_M` (PhysX's contact offset) of the food's hull, nor a vertex of the
+   food's hull within that of the tool's other hulls; otherwise it is removed (then the hold
+   is off and the handle collides with the food as before). The blade itself never collides
+   with the food (part 1). Not modelled: the faces' friction along the plane, and slicing (a
+   lengthwise draw only tilts ``u`` once ``v_e > 0``). PhysX's drive limit is an impulse per
+   step in SAPIEN 3.0.3 (measured: a 26 g body under a limit ``L`` gains ``L / 26 g`` per
+   step), so the limits are set as the bounds times ``dt``.
+
+The resistance is applied with ``add_force_at_point`` (PhysX clears it after each step);
+the faces' drive is a damping constraint between two dynamic bodies; nothing is welded,
+teleported or made kinematic.
 """
 
 from __future__ import annotations
@@ -78,13 +119,19 @@ _ALL = 0xFFFFFFFF
 EDGE_LOCAL = np.array([0.0, -1.0, 0.0])
 #: The blade plane's normal in its object frame (blades lie flat in the library).
 FACE_NORMAL_LOCAL = np.array([0.0, 0.0, 1.0])
-#: Share of the food's velocity across the blade plane (relative to the blade) that the
-#: blade's faces take out per step (≤ 1 keeps the explicit force stable for the food; not for
-#: a knife slipping in the pads, whose free effective mass at the edge is 9–26 g: see the note
-#: at ``motion.primitives.cut.CUT_DEPTH_FRACTION``).
-FACE_HOLD = 0.5
+#: Damping of the faces' hold (N·s/m; module docstring, part 3): ``FACE_DAMPING · dt`` = 20 kg
+#: ≫ the masses involved (the paper scenes' foods 21–218 g, knives 61–255 g), so the solver
+#: takes the relative velocity across the blade out within a step, up to the bound below.
+FACE_DAMPING = 1.0e4
+#: Damping of the faces' hold against turning about the blade's normal (N·m·s/rad):
+#: ``FACE_TWIST_DAMPING · dt`` = 0.02 kg·m² ≫ the moments of inertia involved (the paper
+#: scenes' foods ≤ 1.7e-4 kg·m², a cleaver's ≤ 1.1e-3 kg·m²).
+FACE_TWIST_DAMPING = 10.0
 #: The faces' hold is at most this share of the food's cut resistance.
 FACE_LIMIT = 0.5
+#: A part of the blade's tool other than the blade within this of the food (m) stops the faces'
+#: hold (the drive that models it turns off PhysX's contacts between the two bodies).
+FACE_CLEARANCE_M = 0.003
 #: Points within this of the most advanced one along the edge direction make the edge (m).
 EDGE_BAND_M = 0.002
 #: Spacing of the blade's sample points along its mesh edges (m).
@@ -191,6 +238,53 @@ def hull_points(body: sapien.physx.PhysxRigidDynamicComponent) -> list[np.ndarra
     return [p for p in out if len(p) >= 4]
 
 
+def other_hull_points(body: sapien.physx.PhysxRigidDynamicComponent) -> list[np.ndarray]:
+    """Per collision shape of a blade's tool that is not its blade (its collision group lacks
+    :data:`BLADE_BIT`: the handle, a bolster), its points in the body's frame: a convex mesh's
+    cooked vertices, a box's corners."""
+    out = []
+    for shape in body.collision_shapes:
+        if int(shape.get_collision_groups()[0]) & BLADE_BIT:
+            continue
+        local = np.asarray(shape.local_pose.to_transformation_matrix(), float)
+        if isinstance(shape, sapien.physx.PhysxCollisionShapeConvexMesh):
+            pts = np.asarray(shape.vertices, float) * np.asarray(shape.scale, float)
+        elif isinstance(shape, sapien.physx.PhysxCollisionShapeBox):
+            h = np.asarray(shape.half_size, float)
+            pts = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * h
+        else:
+            continue
+        out.append(pts @ local[:3, :3].T + local[:3, 3])
+    return [p for p in out if len(p) >= 4]
+
+
+def hull_edge_samples(points: np.ndarray, spacing: float = SAMPLE_SPACING_M) -> np.ndarray:
+    """The convex hull's vertices and points at most ``spacing`` apart along its edges."""
+    hull = ConvexHull(points)
+    v = points[hull.vertices]
+    t = hull.simplices
+    edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
+    out = [v]
+    for a, b in edges:
+        n = int(np.ceil(np.linalg.norm(points[b] - points[a]) / spacing))
+        if n > 1:
+            s = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
+            out.append(points[a] + s * (points[b] - points[a]))
+    return np.concatenate(out)
+
+
+def _x_to(axis: np.ndarray) -> sapien.Pose:
+    """A rotation taking the x axis to the unit vector ``axis`` (about their common normal)."""
+    x = np.array([1.0, 0.0, 0.0])
+    a = np.asarray(axis, float) / float(np.linalg.norm(axis))
+    c = float(x @ a)
+    w = np.cross(x, a)
+    if float(np.linalg.norm(w)) < 1e-9:  # axis = ±x
+        return sapien.Pose() if c > 0 else sapien.Pose(q=[0.0, 0.0, 0.0, 1.0])
+    q = np.concatenate([[1.0 + c], w])
+    return sapien.Pose(q=(q / np.linalg.norm(q)).astype(np.float32))
+
+
 def hull_halfspaces(points: Sequence[np.ndarray]) -> list[np.ndarray]:
     """Per point set: its convex hull's half-spaces (K, 4), ``[n | d]`` with ``n · x + d ≤ 0``
     inside."""
@@ -217,17 +311,28 @@ class CutPair:
     box: tuple[np.ndarray, np.ndarray]  # the food hull's box (food frame), a cheap first test
     resistance_n: float
     name: str
+    #: The tool's other shapes (handle, bolster): samples (tool frame) and half-spaces, and the
+    #: food hull's vertices (food frame), to keep the faces' drive off while they touch.
+    other_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    other_halfspaces: list[np.ndarray] = field(default_factory=list)
+    food_vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: The faces' hold (a PhysX drive, knife → food) while the blade is in the food, else None.
+    drive: sapien.physx.PhysxDriveComponent | None = None
 
 
 @dataclass
 class CutState:
-    """What the model did: the largest force applied (N), the number of steps with the blade
-    in a food, and the largest depth of the blade's lowest point below the food's top (m)."""
+    """What the model did: the largest resistance applied (N), the number of steps with the
+    blade in a food, and the largest depth of the blade's lowest point below the food's top (m)."""
 
     max_force_n: float = 0.0
     engaged_steps: int = 0
     max_depth_m: float = 0.0
     last_force_n: dict[str, float] = field(default_factory=dict)
+    #: Steps with the faces' hold on (the edge cutting), and steps with the blade in the food
+    #: but the hold off because another part of the tool was within FACE_CLEARANCE_M of it.
+    face_steps: int = 0
+    face_blocked_steps: int = 0
 
 
 def _pose_matrix(pose: sapien.Pose) -> np.ndarray:
@@ -244,7 +349,8 @@ def _point_velocity(body: sapien.physx.PhysxRigidDynamicComponent, point: np.nda
 
 
 class CuttingModel:
-    """Applies the resistance of every food to every blade (module docstring)."""
+    """Applies the resistance of every food to every blade, and holds the food across the
+    blade's plane while it cuts (module docstring)."""
 
     def __init__(self, pairs: Sequence[CutPair], dt: float):
         self.pairs = list(pairs)
@@ -262,6 +368,8 @@ class CuttingModel:
         pairs = []
         for b in blades:
             samples = blade_samples(b.model)
+            others = other_hull_points(b.body)
+            other_samples = np.concatenate([hull_edge_samples(o) for o in others]) if others else np.zeros((0, 3))
             for f in foods:
                 hulls = hull_points(f.body)
                 if not hulls:
@@ -269,11 +377,15 @@ class CuttingModel:
                 hs = hull_halfspaces(hulls)
                 pts = np.concatenate(hulls)
                 pairs.append(CutPair(b.body, f.body, samples, edge_samples(samples), hs, (pts.min(axis=0), pts.max(axis=0)),
-                                     cut_resistance(f.model), f"{b.name}->{f.name}"))
+                                     cut_resistance(f.model), f"{b.name}->{f.name}",
+                                     other_samples, hull_halfspaces(others), pts))
         return cls(pairs, dt)
 
-    def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
-        """(force on the blade, point) in the world for ``pair`` now, or ``None`` (zero)."""
+    def _contact(self, pair: CutPair):
+        """``None`` when no blade point is in the food, else (the edge point ``p``, the blade's
+        velocity ``u`` there, its velocity ``v`` relative to the food, the edge's speed into the
+        food ``v_e``, the blade's normal ``n̂``, all in the world, and ``a``, half the length of
+        the blade inside the food) (module docstring)."""
         tb = _pose_matrix(pair.blade_body.entity.pose)
         tf = _pose_matrix(pair.food_body.entity.pose)
         world = pair.samples @ tb[:3, :3].T + tb[:3, 3]
@@ -298,20 +410,80 @@ class CuttingModel:
             p = world[ins][lead >= lead.max() - EDGE_BAND_M].mean(axis=0)
         u = _point_velocity(pair.blade_body, p)
         v = u - _point_velocity(pair.food_body, p)
-        ve = float(v @ e)
+        xs = pair.samples[ins, 0]  # along the blade's length (object x)
+        return p, u, v, float(v @ e), tb[:3, :3] @ FACE_NORMAL_LOCAL, 0.5 * float(xs.max() - xs.min())
+
+    def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
+        """(the cut resistance on the blade, point) in the world for ``pair`` now, or ``None``
+        (zero). The faces' hold is not part of it: the solver applies it (:meth:`apply`)."""
+        c = self._contact(pair)
+        return None if c is None else self._resistance(pair, c)
+
+    @staticmethod
+    def _resistance(pair: CutPair, c) -> tuple[np.ndarray, np.ndarray] | None:
+        p, u, _, ve, _, _ = c
         if ve <= 0.0:
             return None
-        f = -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9)
-        # while it cuts, the blade's faces hold the food across the blade's plane (normal n)
-        n = tb[:3, :3] @ FACE_NORMAL_LOCAL
-        face = FACE_HOLD * float(pair.food_body.mass) / self.dt * float(v @ n)
-        limit = FACE_LIMIT * pair.resistance_n
-        return f - float(np.clip(face, -limit, limit)) * n, p
+        return -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9), p
+
+    def _other_parts_touch(self, pair: CutPair) -> bool:
+        """Whether a part of the tool other than its blade is within :data:`FACE_CLEARANCE_M`
+        of the food (a sample of it inside the food's hull grown by that, or a vertex of the
+        food's hull inside its hull grown by that)."""
+        if not len(pair.other_samples):
+            return False
+        tb = _pose_matrix(pair.blade_body.entity.pose)
+        tf = _pose_matrix(pair.food_body.entity.pose)
+        rel = np.linalg.inv(tf) @ tb  # tool frame -> food frame
+        local = pair.other_samples @ rel[:3, :3].T + rel[:3, 3]
+        lo, hi = pair.box
+        local = local[np.all((local >= lo - FACE_CLEARANCE_M) & (local <= hi + FACE_CLEARANCE_M), axis=1)]
+        if len(local) and inside(pair.halfspaces, local, -FACE_CLEARANCE_M).any():
+            return True
+        inv = np.linalg.inv(rel)
+        food = pair.food_vertices @ inv[:3, :3].T + inv[:3, 3]
+        lo, hi = pair.other_samples.min(axis=0), pair.other_samples.max(axis=0)
+        food = food[np.all((food >= lo - FACE_CLEARANCE_M) & (food <= hi + FACE_CLEARANCE_M), axis=1)]
+        return bool(len(food)) and bool(inside(pair.other_halfspaces, food, -FACE_CLEARANCE_M).any())
+
+    def _hold(self, pair: CutPair, c) -> None:
+        """Keep ``pair``'s faces' drive in step with the contact ``c`` (module docstring,
+        part 3): it exists while the blade is in the food and no other part of the tool is
+        within :data:`FACE_CLEARANCE_M` of it, its frame at the edge point with x along the
+        blade's normal; it is on only while the edge advances: damping :data:`FACE_DAMPING`
+        along x, impulse at most ``FACE_LIMIT · R · dt``, and :data:`FACE_TWIST_DAMPING` about
+        x, angular impulse at most ``FACE_LIMIT · R · a · dt``."""
+        blocked = c is not None and self._other_parts_touch(pair)
+        if c is None or blocked:
+            self.state.face_blocked_steps += int(blocked)
+            if pair.drive is not None:
+                pair.food_body.entity.remove_component(pair.drive)
+                pair.drive = None
+            return
+        p, _, _, ve, _, half = c
+        kp = pair.blade_body.entity.pose
+        anchor = sapien.Pose(p.astype(np.float32), (kp * _x_to(FACE_NORMAL_LOCAL)).q)
+        if pair.drive is None:
+            pair.drive = pair.food_body.entity.scene.create_drive(
+                pair.blade_body, kp.inv() * anchor, pair.food_body, pair.food_body.entity.pose.inv() * anchor)
+        else:
+            pair.drive.set_pose_in_parent(kp.inv() * anchor)
+            pair.drive.set_pose_in_child(pair.food_body.entity.pose.inv() * anchor)
+        on = ve > 0.0
+        self.state.face_steps += int(on)
+        # PhysX's drive limit is an impulse per step here (measured in SAPIEN 3.0.3: a body
+        # of mass m under a limit L gains L / m per step), hence the · dt
+        limit = FACE_LIMIT * pair.resistance_n * self.dt
+        pair.drive.set_drive_property_x(0.0, FACE_DAMPING if on else 0.0, limit if on else 0.0)
+        pair.drive.set_drive_property_twist(0.0, FACE_TWIST_DAMPING if on else 0.0, limit * half if on else 0.0)
 
     def apply(self) -> None:
-        """Add this step's forces to the bodies (call before every physics step)."""
+        """Add this step's forces to the bodies and set the faces' drives (call before every
+        physics step)."""
         for pair in self.pairs:
-            out = self.force(pair)
+            c = self._contact(pair)
+            self._hold(pair, c)
+            out = None if c is None else self._resistance(pair, c)
             mag = 0.0
             if out is not None:
                 f, p = out

@@ -80,7 +80,8 @@ CAMERA_POSITION = tuple(camera_pose().p)
 #: fingers and its edge stops at 0.246); 0.0 11/12 (intra-11 passes at 0.189, intra-15's knife
 #: dropped), 0.04 11/12 (seen-07's food pushed 0.14 m), 0.06 11/12 (intra-15's pushed 0.23 m),
 #: 0.08 12/12 with intra-11 at 0.199. Not changed: a pass by 0.001 of the limit is no fix.
-#: Why intra-11's knife turns (diagnosed 2026-12-14, nothing changed): no contact but the pads
+#: (Those, and what follows, were measured with ``sim.cutting``'s former explicit face hold.)
+#: Why intra-11's knife turned (diagnosed 2026-12-14): no contact but the pads
 #: (handle, hand clear of apple and table); it turns 11° about the closing axis (tool x) during
 #: the press, in step-to-step chatter of the blade across its plane (u·n ±0.2 m/s, ω ±5 rad/s
 #: each 2 ms step). ``sim.cutting``'s explicit face hold (gain FACE_HOLD·m_food/dt, 0.5·218 g)
@@ -96,7 +97,11 @@ CAMERA_POSITION = tuple(camera_pose().p)
 #: (α 0.25, 0.5): intra-11 0, 0.029 but intra-15 pushed 0.28 m, seen-07 flung. inter-03 passes
 #: only because its hand stalls on the basket and the lemon lifts on the blade (0 at the end;
 #: the predicate now measures from the table, and it fails at 0.546: 10/12 at this value).
-#: A fix needs an implicit (constraint-like) face hold, stable for both bodies.
+#: A fix needs an implicit (constraint-like) face hold, stable for both bodies. Done
+#: (2026-12-14, ``sim.cutting`` part 3): the hold is now a force-limited damping drive that
+#: PhysX's solver resolves, across the blade and about its normal; at 0.1 the 12 cut scenes
+#: give 11/12, intra-11 at 0.118 (grasp drift 0.5 mm, was 6.1), intra-15 0.091 and every
+#: food moved ≤ 11 mm; inter-03 still fails at 0.547 (the hand on the basket).
 CUT_DEPTH_FRACTION = 0.1
 DEFAULT_BLADE_HALF_WIDTH = 0.015
 #: Height of the edge over the target's top where the press starts (m).
