@@ -271,9 +271,13 @@ def test_scoop_dish_lowest_point_model() -> None:
     assert _below_tip(math.radians(30.0), 0.0, ell) == 0.0  # a flat head: its tip's edge
 
 
-def test_scoop_pushes_the_tip_toward_the_contents_along_the_floor() -> None:
+def test_scoop_pushes_the_tip_toward_the_contents_along_the_floor(monkeypatch) -> None:
     import dataclasses
 
+    import importlib
+
+    scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    monkeypatch.setattr(scoop_mod, "DIP", False)  # the push along the floor (not the default)
     base = CASES[Relation.SCOOP]
     cp = (OBJECT[0] - 0.03, OBJECT[1] - 0.01, 0.012)  # beads settled toward the base
     inputs = dataclasses.replace(base, contents_point=cp)
@@ -341,9 +345,13 @@ def test_teapot_side_lip_alternatives_keep_the_approach_off_vertical() -> None:
     assert approach_up(4) < 0.95 and approach_up(8) < 0.95  # over a lip turned ±45°
 
 
-def test_scoop_climbs_the_wall_while_levelling() -> None:
+def test_scoop_climbs_the_wall_while_levelling(monkeypatch) -> None:
     import dataclasses
 
+    import importlib
+
+    scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    monkeypatch.setattr(scoop_mod, "DIP", False)  # the push's climb (not the default)
     from mrg_pipeline.motion.primitives.scoop import CLIMB_STEPS
 
     base = CASES[Relation.SCOOP]
@@ -370,3 +378,46 @@ def test_scoop_climbs_the_wall_while_levelling() -> None:
         out = [float(np.linalg.norm(t[:2] - np.asarray(OBJECT))) for t in tip]
         assert all(b > a - 1e-9 for a, b in zip(out, out[1:]))  # toward the wall, not away from it
         assert wps["scoop_lift"].dwell_s >= 1.0
+
+
+def test_scoop_dips_into_the_bed_scoops_along_the_opening_and_lifts_out_tipped_up() -> None:
+    import dataclasses
+
+    from mrg_pipeline.motion.primitives.scoop import (
+        DEFAULT_TIP, DIP_DEPTH, DIP_FLOOR_MIN, DIP_OUT, DISH_LIP_RATIO, HOLD_PITCH, LIFT_STEPS, _below_tip,
+    )
+
+    base = CASES[Relation.SCOOP]
+    surf = 0.045
+    inputs = dataclasses.replace(base, contents_point=(OBJECT[0], OBJECT[1], surf), functional_offset=(0.08, 0.0, -0.002))
+    g = grasp_frame(inputs)
+    wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+    dh = np.array([1.0, 0.0, 0.0])  # the handle's direction at rest (grasp axis +x)
+    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+    h = DISH_LIP_RATIO * f0[2]
+    tip_rest = f0 + DEFAULT_TIP * dh
+    tip_rest[2] = h
+
+    def tip_pitch(name: str) -> tuple[np.ndarray, float]:
+        m = wps[name].tool_pose.matrix()
+        q = m[:3, :3] @ g.r.T
+        return m[:3, 3] + q @ (tip_rest - g.p), -float((q @ dh)[2])
+
+    (dip, th), (sc, th_s) = tip_pitch("dip"), tip_pitch("scoop")
+    theta = math.asin(th)
+    # the head's lowest point DIP_DEPTH under the seen surface (not below DIP_FLOOR_MIN)
+    low = dip[2] - _below_tip(theta, h, DEFAULT_TIP)
+    assert low == pytest.approx(max(surf - DIP_DEPTH, DIP_FLOOR_MIN), abs=1e-6)
+    assert wps["dip"].contact and wps["scoop"].contact and wps["scoop"].linear
+    # the scoop moves along the opening's normal (forward and up), at the dip's pitch, until the
+    # tip is DIP_OUT over the surface
+    move = sc - dip
+    assert th_s == pytest.approx(th, abs=1e-6)
+    fwd = np.linalg.norm(move[:2])
+    assert move[2] > 0 and math.atan2(fwd, move[2]) == pytest.approx(theta, abs=1e-3)
+    assert sc[2] == pytest.approx(surf + DIP_OUT, abs=1e-6) or sc[2] < surf + DIP_OUT
+    # lifted out in steps, tipped up at the end, held 1 s
+    zs = [tip_pitch(f"lift{k}")[0][2] for k in range(1, LIFT_STEPS + 1)]
+    assert all(b > a for a, b in zip([sc[2]] + zs, zs))
+    assert tip_pitch("scoop_lift")[1] == pytest.approx(math.sin(HOLD_PITCH), abs=1e-6)
+    assert wps["scoop_lift"].dwell_s >= 1.0

@@ -25,7 +25,7 @@ def test_kitchen_demo_loads_by_name():
     s = load_scene("kitchen-demo")
     assert s.name == "kitchen-demo" and s.split == "seen"
     assert s.task == TaskSpec(relation=Relation.SCOOP, subject=0, object=1)
-    assert s.objects[1].beads == 30
+    assert s.objects[1].beads == 459
 
 
 def test_round_trip_through_yaml_data():
@@ -45,7 +45,7 @@ def test_round_trip_through_yaml_data():
         (spec(objects=[{"category": "spoon", "size": 2}]), "objects[0].size"),
         (spec(objects=[{"category": "spoon", "pose": {"x": 0.3}}]), "objects[0].pose.y"),
         (spec(objects=[{"category": "spoon", "pose": {"x": 0.3, "y": "left"}}]), "objects[0].pose.y"),
-        (spec(objects=[{"category": "bowl", "contents": {"beads": 1000}}]), "objects[0].contents.beads"),
+        (spec(objects=[{"category": "bowl", "contents": {"beads": 5000}}]), "objects[0].contents.beads"),
         (spec(objects=[{"category": "ladle"}], task="auto"), "objects[0].category"),
         (spec(task={"relation": "stir", "subject": 0, "object": 1}), "task.relation"),
         (spec(task={"relation": "scoop", "subject": 0, "object": 9}), "task.object"),

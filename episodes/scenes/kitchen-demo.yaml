@@ -6,7 +6,7 @@ seed: 7
 objects:
   - category: spoon
   - category: bowl
-    contents: {beads: 30}
+    contents: {beads: 459}
   - category: cup
   - category: knife
   - category: apple

@@ -8,7 +8,7 @@ scenes:
   objects:
   - {category: spoon}
   - category: bowl
-    contents: {beads: 24}
+    contents: {beads: 407}
   - {category: spatula}
   task: {relation: scoop, subject: 0, object: 1}
 - name: paper-seen-02
@@ -46,7 +46,7 @@ scenes:
   - {category: can}
   - {category: spatula}
   - category: pan
-    contents: {beads: 24}
+    contents: {beads: 1155}
   - {category: fork}
   task: {relation: scoop, subject: 1, object: 2}
 - name: paper-seen-06
@@ -82,7 +82,7 @@ scenes:
   seed: 80
   objects:
   - category: bowl
-    contents: {beads: 24}
+    contents: {beads: 383}
   - {category: can}
   - {category: fork}
   task: {relation: scoop, subject: 2, object: 0}
@@ -118,7 +118,7 @@ scenes:
   objects:
   - {category: apple}
   - category: pot
-    contents: {beads: 24}
+    contents: {beads: 435}
   - {category: fork}
   - {category: spoon}
   - {category: bread}
@@ -150,7 +150,7 @@ scenes:
   - {category: carrot}
   - {category: spoon}
   - category: pot
-    contents: {beads: 24}
+    contents: {beads: 411}
   - {category: fork}
   task: {relation: scoop, subject: 1, object: 2}
 - name: paper-intra-02
@@ -188,7 +188,7 @@ scenes:
   seed: 1043
   objects:
   - category: bowl
-    contents: {beads: 24}
+    contents: {beads: 291}
   - {category: fork}
   - {category: carrot}
   task: {relation: scoop, subject: 1, object: 0}
@@ -228,7 +228,7 @@ scenes:
   - {category: apple}
   - {category: fork}
   - category: pot
-    contents: {beads: 24}
+    contents: {beads: 411}
   task: {relation: scoop, subject: 3, object: 4}
 - name: paper-intra-10
   split: intra
@@ -262,7 +262,7 @@ scenes:
   objects:
   - {category: fork}
   - category: pan
-    contents: {beads: 24}
+    contents: {beads: 631}
   - {category: bread}
   task: {relation: scoop, subject: 0, object: 1}
 - name: paper-intra-14
@@ -291,7 +291,7 @@ scenes:
   seed: 2012
   objects:
   - category: wok
-    contents: {beads: 24}
+    contents: {beads: 711}
   - {category: sponge}
   - {category: ladle}
   - {category: lemon}
@@ -329,7 +329,7 @@ scenes:
   seed: 2051
   objects:
   - category: wok
-    contents: {beads: 24}
+    contents: {beads: 563}
   - {category: ladle}
   - {category: lemon}
   task: {relation: scoop, subject: 1, object: 0}
@@ -368,7 +368,7 @@ scenes:
   - {category: sponge}
   - {category: ladle}
   - category: wok
-    contents: {beads: 24}
+    contents: {beads: 603}
   task: {relation: scoop, subject: 1, object: 2}
 - name: paper-inter-10
   split: inter
@@ -403,7 +403,7 @@ scenes:
   seed: 2124
   objects:
   - category: wok
-    contents: {beads: 24}
+    contents: {beads: 655}
   - {category: lemon}
   - {category: ladle}
   task: {relation: scoop, subject: 2, object: 0}

@@ -5,8 +5,10 @@ relations cycle through scoop, pour, cut, contain, so every one of them appears 
 (4, 4, 4, 3 times). A scene is built around its task pair (a subject category with the task
 relation among its attributes, an object category with it among its roles), then filled with
 other categories of the split; a candidate is kept only when it instantiates (placement
-succeeds) and its GT MRG holds the task and 3–7 triplets. Containers that the task pours or
-scoops from are filled with beads.
+succeeds) and its GT MRG holds the task and 3–7 triplets. Containers that the task pours from
+hold 20 beads; a container the task scoops from holds a bed of :data:`SCOOP_LAYERS` layers of
+beads (its count computed from the container's interior; the candidate is checked with 24 beads,
+the count the suite was first drawn with, so the drawn scenes did not change with the bed).
 
     python -m mrg_pipeline.scene.paper_suite            # rewrites episodes/suites/paper.yaml
 """
@@ -25,11 +27,15 @@ from mrg_pipeline.scene.instantiate import instantiate
 from mrg_pipeline.scene.library import CATEGORIES
 from mrg_pipeline.scene.relations import category_relations
 from mrg_pipeline.scene.spec import parse_scene
+from mrg_pipeline.sim.contents import layers_count
 from mrg_pipeline.scene.suite import suites_dir
 from mrg_pipeline.types import SPLITS, Relation, Triplet
 
 TASK_CYCLE = (Relation.SCOOP, Relation.POUR, Relation.CUT, Relation.CONTAIN)
 SCENES_PER_SPLIT = 15
+#: Layers of beads in a scoop target (``sim.contents.layers_count``): a bed deep enough for the
+#: scoop's dip (``motion.primitives.scoop``) to submerge a tipped head's front.
+SCOOP_LAYERS = 3
 
 
 def split_pools(split: str) -> tuple[list[str], list[str]]:
@@ -75,6 +81,10 @@ def _candidate(rng: np.random.Generator, split: str, relation: Relation, name: s
         return None
     if not 3 <= len(scene.triplets) <= 7 or Triplet(si, relation, oi) not in scene.triplets:
         return None
+    if relation is Relation.SCOOP:
+        # the bed the scoop dips into: SCOOP_LAYERS layers of the contents' grid (which always
+        # fit); the candidate is checked with 24 beads, as the suite's scenes were chosen
+        objs[oi]["contents"] = {"beads": layers_count(scene.objects[oi].model, SCOOP_LAYERS)}
     return data
 
 

@@ -46,7 +46,9 @@ DEFAULT_TASK_RELATIONS: tuple[Relation, ...] = (
 )
 
 MAX_OBJECTS = 7
-MAX_BEADS = 60
+#: At most this many beads (or crumbs) per object: a 3-layer bed in a wok or pan (the scoop
+#: targets of episodes/suites/paper.yaml, ``scene.paper_suite``) holds up to ~1200.
+MAX_BEADS = 1500
 
 
 @dataclass(frozen=True)

@@ -110,29 +110,45 @@ def crumb_layout(model, count: int, particle: Particle = CRUMB) -> np.ndarray | 
     return pts
 
 
+def _grid(model, particle: Particle):
+    """The beads' grid positions inside ``model.interior``, layer by layer (module docstring),
+    as (layer index, (x, y, z))."""
+    it = model.interior
+    pitch = 2 * particle.half_size + 0.0008
+    n = int(math.ceil((it.opening_radius + particle.half_size) / pitch))
+    cx, cy = it.center
+    offsets = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float) * (particle.half_size + 0.001)
+    z, layer = it.z_bottom + particle.half_height + 0.001, 0
+    while z < it.z_top:
+        for i in range(-n, n + 1):
+            for j in range(-n, n + 1):
+                x, y = cx + i * pitch, cy + j * pitch
+                probe = np.column_stack([x + offsets[:, 0], y + offsets[:, 1], np.full(len(offsets), z)])
+                if np.all(it.contains(probe)):
+                    yield layer, (x, y, z)
+        z += 2 * particle.half_height + 0.0008
+        layer += 1
+
+
+def layers_count(model, layers: int, particle: Particle = BEAD) -> int:
+    """How many particles fill the first ``layers`` layers of :func:`particle_layout`'s grid in
+    ``model``'s interior (a bed that deep; the scoop targets of ``episodes/suites/paper.yaml``
+    hold 3 layers, which the scoop's dip needs to submerge a tipped head)."""
+    return sum(1 for layer, _ in _grid(model, particle) if layer < layers)
+
+
 def particle_layout(model, count: int, particle: Particle = BEAD) -> np.ndarray:
     """``count`` particle centres in the object frame, inside ``model.interior``."""
     if particle.kind == "crumb":
         spread = crumb_layout(model, count, particle)
         if spread is not None:
             return spread
-    it = model.interior
-    pitch = 2 * particle.half_size + 0.0008
-    n = int(math.ceil((it.opening_radius + particle.half_size) / pitch))
-    cx, cy = it.center
-    offsets = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float) * (particle.half_size + 0.001)
     out: list[tuple[float, float, float]] = []
-    z = it.z_bottom + particle.half_height + 0.001
-    while len(out) < count and z < it.z_top:
-        for i in range(-n, n + 1):
-            for j in range(-n, n + 1):
-                x, y = cx + i * pitch, cy + j * pitch
-                probe = np.column_stack([x + offsets[:, 0], y + offsets[:, 1], np.full(len(offsets), z)])
-                if np.all(it.contains(probe)):
-                    out.append((x, y, z))
-                    if len(out) == count:
-                        return np.array(out)
-        z += 2 * particle.half_height + 0.0008
+    if count > 0:
+        for _, p in _grid(model, particle):
+            out.append(p)
+            if len(out) == count:
+                return np.array(out)
     raise SpecError("contents", f"{model.category}.{particle.kind}s",
                     f"only {len(out)} {particle.kind}s fit in this {model.category}, {count} asked")
 

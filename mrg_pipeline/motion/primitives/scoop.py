@@ -1,5 +1,30 @@
-"""Scoop: push the held tool's head under the target's contents, against its wall, level it
-under them, lift and hold.
+"""Scoop: dip the held tool's head into the target's bed of beads, scoop along the head's
+opening, lift out and hold (:data:`DIP`, the default); or push the head under the contents
+against the wall, level it under them, lift and hold (the motion before the dip).
+
+The dip
+-------
+The scoop targets hold a bed of beads 3 layers deep (``scene.paper_suite.SCOOP_LAYERS``). The
+head is brought over the bed at the flattest tip-down pitch at which the tool clears the rim
+with the head's lowest point :data:`DIP_DEPTH` under the seen contents' surface (the centroid
+of the seen contents' height, ``contents_point``), but not lower than :data:`DIP_FLOOR_MIN`
+over the table (the floor under the bed is not seen; a container's bottom is ≥ 5 mm thick):
+with 3 layers that is the bed's bottom layer. Its tip is placed at the first of
+:data:`DIP_TIPS` (fractions of the opening's radius from its centre, away from the robot's
+base) that gives the flattest such pitch. It goes straight down to :data:`DIP_ENTRY` over the
+surface, then in along the tool's axis (tip first, the head edge-on) to the bottom of the dip,
+dwells :data:`DIP_DWELL`, moves along the head's opening normal (forward and up) until the tip
+is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
+then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
+to :data:`HOLD_PITCH`, tipped up), and held 1 s.
+
+A dish pitched 36–52° (what the handle allows over a bowl's or wok's rim) is only partly
+submerged in a bed: dipped 10 mm under the surface (relation-scoop, 300 or 500 beads) its
+cavity stayed empty (the beads flowed round it); dipped to the bed's bottom layer of 3 it took
+6–8 beads (2 layers, 300 beads: none).
+
+The push
+--------
 
 Why against the wall
 --------------------
@@ -148,6 +173,15 @@ succeeds (1 bead). The remaining failures and their causes:
   "physics unstable" (6.2 m/s), relation-scoop "dropped", seen-09 "grasp slipped", intra-01
   "dropped", intra-13 unreachable (``level``: wrist singularity); 1.5 mm: 1/12 (inter-05 2),
   kitchen-demo and relation-scoop "physics unstable" (15.7, 7.4 m/s). Not kept (2 mm).
+* The dip into a 3-layer bed (2026-12-14; :data:`DIP`, module docstring; the scoop targets
+  of paper.yaml hold 291–1155 beads, ``scene.paper_suite.SCOOP_LAYERS``; kitchen-demo 459,
+  relation-scoop 507), same 12 scenes + kitchen-demo + relation-scoop: 3/12 (intra-05 27
+  beads on the fork, inter-01 2, inter-05 7), kitchen-demo 3 beads, relation-scoop 8; before
+  (the push, 24–30 beads): 2/12 (inter-01 1, inter-05 2), kitchen-demo 1, relation-scoop 1.
+  Failures: seen-01, intra-01, inter-13 unreachable (``tip_down``, 11–13 mm IK residual at the
+  steep dip pitch, up to 72°); seen-09's fork dropped in the dip (70 mm), intra-09's fork
+  slipped 18 mm; seen-05, seen-13, intra-13, inter-09 0 beads. Wall time per episode: median
+  25 s, max 50 s (seen-09; seen-05, 1155 beads, 48 s); kitchen-demo 25 s (was 15.5 s).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -240,6 +274,33 @@ HOLD_PITCH = math.radians(-5.0)
 TILT_DROP = 0.006
 #: Default tip distance of an unobserved head (m).
 DEFAULT_TIP = 0.025
+#: The dip (module docstring): the head lowered mostly vertically into a bed of beads, levelled
+#: about its tip in it and lifted straight out. ``DIP``: use it (else the push along the floor).
+DIP = True
+#: How far the head's lowest point goes below the seen contents' surface (m).
+DIP_DEPTH = 0.030
+#: ... but not lower than this over the table (m): a container's bottom (≥ 5 mm) and a margin.
+DIP_FLOOR_MIN = 0.009
+#: Where the tip goes down, as fractions of the opening's radius from its centre along the
+#: head's direction (the first at which the flattest pitch clears is kept, flatter ones first).
+DIP_TIPS = (0.3, 0.15, 0.45, 0.0)
+#: Unseen contents (deep pots): their surface taken this far over the observed floor (m).
+DIP_UNSEEN = 0.004
+#: Dwell at the bottom of the dip (s), and the number of straight steps of the lift out.
+DIP_DWELL = 0.3
+#: How much lower than the dip the level about the tip may bring the head's lowest point (m).
+DIP_SINK = 0.004
+#: The level may raise the tip up to this far below the seen contents' surface (m).
+DIP_TIP_BELOW = 0.002
+#: ``DIP_AWAY``: point the head away from the robot's base (else toward the seen contents).
+DIP_AWAY = True
+#: Pitches above this (rad) enter the bed along the tool's axis, flatter ones straight down.
+DIP_AXIS_MIN = math.radians(20.0)
+#: ... from this far over the seen surface (straight down to there) (m).
+DIP_ENTRY = 0.01
+#: The scoop along the opening's normal ends with the tip this far over the seen surface (m).
+DIP_OUT = 0.004
+LIFT_STEPS = 4
 
 
 #: Sample points of the gripper base and its collar in the tool frame, from the one model of the
@@ -286,7 +347,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
 
     cp = horizontal(np.asarray(inputs.contents_point, float)) if inputs.contents_point is not None else c
     toward = cp - c
-    if np.linalg.norm(toward) < 0.15 * R:  # contents in the middle: push away from the base
+    if np.linalg.norm(toward) < 0.15 * R or (DIP and DIP_AWAY):  # contents in the middle: push away from the base
         toward = horizontal(c)
     u = unit(toward, np.array([1.0, 0.0, 0.0]))
     d = rot(UP, math.radians(SCOOP_YAWS[variant.action % len(SCOOP_YAWS)])) @ u
@@ -344,6 +405,63 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
 
     def pose(p: np.ndarray, z_tip: float, theta: float):
         return carry(g, rot(n, theta) @ yaw, tip0, np.array([p[0], p[1], z_tip]))
+
+    if DIP:
+        surf = float(inputs.contents_point[2]) if inputs.contents_point is not None else floor + DIP_UNSEEN
+        z_low = max(surf - DIP_DEPTH, DIP_FLOOR_MIN)
+        pitches = np.arange(0.0, math.radians(82.0), math.radians(4.0))
+        zt = lambda th, zl=z_low: zl + _below_tip(float(th), h, ell)
+        best = None
+        for k in DIP_TIPS:
+            p = c + k * R * d
+            for th in pitches:
+                if clears(p, zt(th), th):
+                    if best is None or th < best[1] - 1e-9:
+                        best = (p, float(th))
+                    break
+        if best is None:
+            best = (c + DIP_TIPS[0] * R * d, float(DISH_PUSH_PITCH if dish else FLAT_PUSH_PITCH))
+        p, th_d = best
+        z_dip = zt(th_d)
+        above = rim + 0.03 + _below_tip(th_d, h, ell)
+        # in along the tool's axis (tip first, the head edge-on to the beads), where the pitch
+        # allows; else straight down
+        back = (surf + DIP_ENTRY - z_dip) / math.tan(th_d) if th_d > DIP_AXIS_MIN else 0.0
+        p_over = p - back * d
+        if back > 0.0 and not clears(p_over, z_dip + back * math.tan(th_d), th_d):
+            p_over, back = p, 0.0
+        z_tr = max(lift + f0[2], above + 0.03)
+        wps = grasp_phase(inputs, g, lift) + [
+            Waypoint("transport", carry(g, yaw, f0, np.array([p_over[0], p_over[1], z_tr]))),
+            *([Waypoint("tip_down", pose(p_over, z_tr, th_d), linear=True)] if variant.action < len(SCOOP_YAWS) else []),
+            Waypoint("over", pose(p_over, above, th_d), linear=True),
+            *([Waypoint("entry", pose(p_over, z_dip + back * math.tan(th_d), th_d), linear=True)] if back > 0.0 else []),
+            Waypoint("dip", pose(p, z_dip, th_d), linear=True, contact=True, dwell_s=DIP_DWELL),
+        ]
+        # scoop: along the head's opening normal (forward and up) out through the bed's surface,
+        # the beads in front of the opening entering it
+        nrm = math.sin(th_d) * d + math.cos(th_d) * UP
+        S = max(surf + DIP_OUT - z_dip, 0.0) / max(math.cos(th_d), 0.2)
+        for f in (1.0, 0.75, 0.5, 0.25, 0.0):
+            q = p + f * S * nrm
+            if clears(horizontal(q), z_dip + f * S * nrm[2], th_d):
+                break
+        p, z0 = horizontal(q), float(z_dip + f * S * nrm[2])
+        if f > 0.0:
+            wps.append(Waypoint("scoop", pose(p, z0, th_d), linear=True, contact=True))
+        th = th_d
+        z_out = rim + 0.02 + _below_tip(0.0, h, ell)
+        for k in range(1, LIFT_STEPS + 1):
+            z = z0 + (z_out - z0) * k / LIFT_STEPS
+            for t in np.linspace(HOLD_PITCH, th, 12):
+                if clears(p, z, float(t)):
+                    th = float(t)
+                    break
+            wps.append(Waypoint(f"lift{k}", pose(p, z, th), linear=True))
+        return wps + [
+            Waypoint("scoop_up", pose(p, z_out, HOLD_PITCH), linear=True),
+            Waypoint("scoop_lift", pose(p, z_out + 0.02, HOLD_PITCH), linear=True, dwell_s=1.0),
+        ]
 
     push_pitch = DISH_PUSH_PITCH if dish else FLAT_PUSH_PITCH
     z_at = lambda theta, raise_=0.0: floor + PUSH_CLEARANCE + raise_ + _below_tip(theta, h, ell)
@@ -412,3 +530,4 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         Waypoint("scoop_up", pose(p_top, max(z_top, rim + 0.02 + _below_tip(th_top, h, ell)), HOLD_PITCH), linear=True),
         Waypoint("scoop_lift", pose(p_top - CLIMB_OUT_IN * dw, out_z + 0.01, HOLD_PITCH), linear=True, dwell_s=1.0),
     ]
+
