@@ -182,6 +182,18 @@ succeeds (1 bead). The remaining failures and their causes:
   steep dip pitch, up to 72°); seen-09's fork dropped in the dip (70 mm), intra-09's fork
   slipped 18 mm; seen-05, seen-13, intra-13, inter-09 0 beads. Wall time per episode: median
   25 s, max 50 s (seen-09; seen-05, 1155 beads, 48 s); kitchen-demo 25 s (was 15.5 s).
+  With :data:`DIP_OUT` 10 mm (was 4): 3/12 (intra-05 28, inter-01 5, inter-05 6),
+  kitchen-demo 5, relation-scoop 9, the failures unchanged; median 30 s, max 51 s.
+  Tried on the dip, not kept: a dip 10 mm under the surface (the cavity stayed empty), or a
+  bed of 2 layers (300 beads in relation-scoop: none); flat heads dipped only 8 mm under the
+  surface, or straight down instead of along the axis (intra-05 lost its beads; seen-09,
+  intra-13 none); levelling during the scoop (kitchen-demo 4, relation-scoop 7, inter-01 1,
+  inter-05 10, intra-05 18: no better); 8 lift steps (inter-01 lost its beads); the scoop
+  steered steeper (less forward) where the full normal does not clear (inter-09: its ladle,
+  at 58° past its rim's slope, spilt them: 0); ``tip_down`` 3 cm lower (inter-13, intra-01
+  still unreachable). seen-01's flattest clearing pitch at the bed's bottom is 72° (the
+  conservative wall under the observed floor, which is the bed's surface, is the cone's
+  0.3 R floor radius), and 48° at 18 mm, still unreachable at ``tip_down``.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -274,32 +286,32 @@ HOLD_PITCH = math.radians(-5.0)
 TILT_DROP = 0.006
 #: Default tip distance of an unobserved head (m).
 DEFAULT_TIP = 0.025
-#: The dip (module docstring): the head lowered mostly vertically into a bed of beads, levelled
-#: about its tip in it and lifted straight out. ``DIP``: use it (else the push along the floor).
+#: The dip (module docstring): the head lowered into the bed of beads, moved along its opening's
+#: normal through it, lifted out tipped up. ``DIP``: use it (else the push along the floor).
 DIP = True
-#: How far the head's lowest point goes below the seen contents' surface (m).
+#: How far the head's lowest point goes below the seen contents' surface (m) ...
 DIP_DEPTH = 0.030
 #: ... but not lower than this over the table (m): a container's bottom (≥ 5 mm) and a margin.
 DIP_FLOOR_MIN = 0.009
 #: Where the tip goes down, as fractions of the opening's radius from its centre along the
-#: head's direction (the first at which the flattest pitch clears is kept, flatter ones first).
+#: head's direction (the one at which the flattest pitch clears is kept, the first if equal).
 DIP_TIPS = (0.3, 0.15, 0.45, 0.0)
 #: Unseen contents (deep pots): their surface taken this far over the observed floor (m).
 DIP_UNSEEN = 0.004
-#: Dwell at the bottom of the dip (s), and the number of straight steps of the lift out.
-DIP_DWELL = 0.3
-#: How much lower than the dip the level about the tip may bring the head's lowest point (m).
-DIP_SINK = 0.004
-#: The level may raise the tip up to this far below the seen contents' surface (m).
-DIP_TIP_BELOW = 0.002
 #: ``DIP_AWAY``: point the head away from the robot's base (else toward the seen contents).
 DIP_AWAY = True
-#: Pitches above this (rad) enter the bed along the tool's axis, flatter ones straight down.
+#: Pitches above this (rad) enter the bed along the tool's axis, flatter ones straight down ...
 DIP_AXIS_MIN = math.radians(20.0)
 #: ... from this far over the seen surface (straight down to there) (m).
 DIP_ENTRY = 0.01
-#: The scoop along the opening's normal ends with the tip this far over the seen surface (m).
-DIP_OUT = 0.004
+#: Dwell at the bottom of the dip (s).
+DIP_DWELL = 0.3
+#: The scoop along the opening's normal ends with the tip this far over the seen surface (m):
+#: 4 mm gave kitchen-demo 3 beads, relation-scoop 8, inter-01 2, inter-05 7, intra-05 27;
+#: 10 mm 5, 9, 5, 6, 28.
+DIP_OUT = 0.010
+#: Straight steps of the lift out of the bed, each as flat as the rim allows (8: inter-01 lost
+#: its beads).
 LIFT_STEPS = 4
 
 
