@@ -27,8 +27,8 @@ from mrg_pipeline.scene.instantiate import instantiate
 from mrg_pipeline.scene.library import CATEGORIES
 from mrg_pipeline.scene.relations import category_relations
 from mrg_pipeline.scene.spec import parse_scene
-from mrg_pipeline.sim.contents import layers_count
 from mrg_pipeline.scene.suite import suites_dir
+from mrg_pipeline.sim.contents import layers_count
 from mrg_pipeline.types import SPLITS, Relation, Triplet
 
 TASK_CYCLE = (Relation.SCOOP, Relation.POUR, Relation.CUT, Relation.CONTAIN)
