@@ -421,3 +421,31 @@ def test_scoop_dips_into_the_bed_scoops_along_the_opening_and_lifts_out_tipped_u
     assert all(b > a for a, b in zip([sc[2]] + zs, zs))
     assert tip_pitch("scoop_lift")[1] == pytest.approx(math.sin(HOLD_PITCH), abs=1e-6)
     assert wps["scoop_lift"].dwell_s >= 1.0
+
+
+def test_scoop_dip_fallback_rung_models_the_wall_from_the_container_floor() -> None:
+    """Actions from len(SCOOP_YAWS) on (tried after every variant of the first) model the wall's
+    cone from the container's floor under the bed (DIP_FLOOR_MIN over the table), not from the
+    observed floor (the bed's surface): the same dip depth at a flatter pitch."""
+    import dataclasses
+
+    from mrg_pipeline.motion.primitives.scoop import DIP_DEPTH, DIP_FLOOR_MIN, SCOOP_YAWS
+
+    base = CASES[Relation.SCOOP]
+    surf = 0.024  # a bed of beads: the observed floor is its surface
+    inputs = dataclasses.replace(base, target_floor_height=surf, contents_point=(OBJECT[0], OBJECT[1], surf),
+                                 target_opening_radius=0.05)  # a small deep bowl (rim 6 cm)
+    g = grasp_frame(inputs)
+    dh = np.array([1.0, 0.0, 0.0])
+
+    def dip(action: int) -> tuple[list[str], float, float]:
+        wps = waypoints(inputs, GraspVariant(action=action))
+        m = {w.name: w for w in wps}["dip"].tool_pose.matrix()
+        q = m[:3, :3] @ g.r.T
+        return [w.name for w in wps], math.asin(-float((q @ dh)[2])), float(m[2, 3])
+
+    names0, th0, _ = dip(0)
+    names1, th1, _ = dip(len(SCOOP_YAWS))
+    assert "tip_down" in names0 and "tip_down" not in names1
+    assert th1 < th0 - math.radians(3.0)
+    assert surf - DIP_DEPTH < DIP_FLOOR_MIN  # both dips go down to DIP_FLOOR_MIN (the bed's bottom)

@@ -16,7 +16,11 @@ surface, then in along the tool's axis (tip first, the head edge-on) to the bott
 dwells :data:`DIP_DWELL`, moves along the head's opening normal (forward and up) until the tip
 is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
 then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
-to :data:`HOLD_PITCH`, tipped up), and held 1 s.
+to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
+every variant of actions 0–3; pitched on the straight way down, :data:`SCOOP_YAWS`) models
+the wall's cone from the container's floor under the bed (:data:`DIP_FLOOR_MIN` over the
+table, the dip's own prior) instead of from the observed floor, which with a bed is its
+surface: the same dip at a flatter pitch.
 
 A dish pitched 36–52° (what the handle allows over a bowl's or wok's rim) is only partly
 submerged in a bed: dipped 10 mm under the surface (relation-scoop, 300 or 500 beads) its
@@ -194,6 +198,18 @@ succeeds (1 bead). The remaining failures and their causes:
   still unreachable). seen-01's flattest clearing pitch at the bed's bottom is 72° (the
   conservative wall under the observed floor, which is the bed's surface, is the cone's
   0.3 R floor radius), and 48° at 18 mm, still unreachable at ``tip_down``.
+* The dip's fallback rung (2026-12-14; actions 4–7 model the wall's cone from
+  :data:`DIP_FLOOR_MIN` over the table, not from the observed floor, the bed's surface), same
+  12 scenes + kitchen-demo + relation-scoop: 4/12 (inter-13 now succeeds, 1 bead, action 5 at
+  40°, was unreachable), every other plan identical (the trajectories' hashes), intra-05 28
+  beads, inter-01 5, inter-05 6, kitchen-demo 5, relation-scoop 9. Still unreachable: seen-01
+  (its flattest clearing pitch 44°, was 72°; the spoon's 4 cm-wide head against the 0.3 R floor
+  radius; ``dip`` 5.1 mm IK residual, the 5 mm tolerance), intra-01 (52°: a 5.2 cm-radius bowl
+  with its rim 7.3 cm up; a pitch forced to 40° or 48° plans only with a 45° tilted grasp,
+  52° with none). Tried,
+  not kept: the cone from the container's floor for every action (inter-05 lost its beads, 0;
+  inter-01 2, was 5; inter-13 ran, 0 beads); the rung also trying a dip 8 mm under the surface
+  where that clears flatter (intra-01 then runs at 48°, 0 beads, and inter-13, at 32°, 0).
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -233,7 +249,8 @@ from mrg_pipeline.motion.primitives.base import (
 #: Head yaws tried (variant.action modulo their number), relative to the direction from the
 #: opening's centre toward the contents (deg). Actions 0–3 pitch the head tip-down high over
 #: the target (``tip_down``), then lower it; actions 4–7 pitch it on the straight way down, for
-#: targets so far out that the high pitched pose is out of reach (paper-intra-13, -inter-13).
+#: targets so far out that the high pitched pose is out of reach (paper-intra-13, -inter-13);
+#: with the dip they also model the wall from the container's floor (module docstring).
 SCOOP_YAWS = (0.0, 40.0, -40.0, 70.0)
 #: Tip-down pitch of a dish while it is pushed (rad): past its rim's slope (≈ 50°), so its rim
 #: leads at the floor.
@@ -386,6 +403,11 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     floor_r = max(float(np.linalg.norm(cp - c)), FLOOR_RADIUS * R)  # the beads lie on the floor
 
     wall = {"cone": True}
+    # the dip's fallback rung (actions from len(SCOOP_YAWS) on, tried after every variant of the
+    # first): the cone's foot at the container's floor under the bed (DIP_FLOOR_MIN over the
+    # table) instead of the observed floor (with a bed, its surface)
+    rung = DIP and variant.action >= len(SCOOP_YAWS)
+    wall_floor = min(floor, DIP_FLOOR_MIN) if rung else floor
 
     def wall_r(z: float) -> float:
         """A conservative radius of the target's inner wall at height z: the cone from the
@@ -394,7 +416,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         (a pot's wall)."""
         if not wall["cone"]:
             return R - RIM_CLEARANCE
-        f = min(max((z - floor) / max(rim - floor, 1e-3), 0.0), 1.0)
+        f = min(max((z - wall_floor) / max(rim - wall_floor, 1e-3), 0.0), 1.0)
         return floor_r + (R - RIM_CLEARANCE - floor_r) * f
 
     def clears(p: np.ndarray, z_tip: float, theta: float) -> bool:
