@@ -57,14 +57,20 @@ def test_oracle_scoop_points_lie_on_the_right_parts(demo, choice):
 
 
 def test_contents_point_is_where_the_beads_lie(demo):
-    # the bowl's mask holes over its opening, lifted with depth, centre on its beads
+    # the bowl's mask holes over its opening, lifted with depth, centre on the seen beads:
+    # kitchen-demo's bowl holds a 3-layer bed, of which the camera sees the top and the far
+    # side (the near wall hides the rest), so the point lies on the bed's top layer, inside its
+    # footprint, not at the mean of every bead
     world, cap, gt = demo
     oracle = make_method("oracle", ground_truth=gt)
     sub, obj = oracle.segment(cap, gt.boxes[0]), oracle.segment(cap, gt.boxes[1])
     pts = affordance_points(Relation.SCOOP, sub, obj, cap)
     assert pts.contents_point is not None
     beads = world.bead_positions()
-    assert np.linalg.norm(np.array(pts.contents_point[:2]) - beads[:, :2].mean(axis=0)) < 0.01
+    c = np.array(pts.contents_point)
+    assert np.all(c[:2] > beads[:, :2].min(axis=0)) and np.all(c[:2] < beads[:, :2].max(axis=0))
+    assert np.linalg.norm(beads - c, axis=1).min() < 0.0068  # within the bed's grid pitch of a bead (4.8 mm here)
+    assert c[2] > np.percentile(beads[:, 2], 50)  # on the bed's upper half
     assert pts.target_floor_z < pts.contents_point[2] < pts.target_top_z
 
 
