@@ -79,3 +79,13 @@ def test_normals():
     assert np.allclose(cn[t[tri_bottom]].reshape(-1, 3), (0, 0, -1), atol=1e-6)
     side = ~tri_bottom & ~np.all(np.isclose(v[:, 2], 0.1)[t], axis=1)
     assert np.allclose(cn[t[side]].reshape(-1, 3)[:, 2], 0.0, atol=1e-6)
+
+
+def test_edge_points_sample_every_edge_at_most_spacing_apart():
+    # one triangle with edges 0.1, 0.1 and 0.1·√2 m; 0.03 m spacing gives 3, 3 and 4 points
+    v = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]])
+    pts = M.edge_points(v, np.array([[0, 1, 2]]), 0.03)
+    assert len(pts) == 3 + 3 + 4
+    on_x = np.sort(pts[(np.abs(pts[:, 1]) < 1e-12), 0])
+    np.testing.assert_allclose(on_x, [0.025, 0.05, 0.075])  # strictly between the ends, evenly
+    assert len(M.edge_points(v, np.array([[0, 1, 2]]), 0.2)) == 0  # edges shorter than the spacing

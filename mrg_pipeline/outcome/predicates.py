@@ -33,6 +33,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from mrg_pipeline.scene.library.mesh import edge_points
 from mrg_pipeline.types import Pose, Relation, SceneObject, Triplet
 
 BEAD_MARGIN = 0.003
@@ -95,17 +96,8 @@ def _blade_points(obj: SceneObject) -> np.ndarray:
     """The vertices of ``obj``'s ``cut`` parts and points at most :data:`BLADE_POINT_SPACING`
     apart along their mesh edges (object frame): a straight edge is one mesh edge between two
     vertices, and a food under its middle must count as under the blade."""
-    pts = []
-    for p in obj.model.parts:
-        if p.affordance != "cut":
-            continue
-        v = np.asarray(p.vertices, dtype=float)
-        t = np.asarray(p.triangles, dtype=int)
-        pts.append(v)
-        for a, b in np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0):
-            n = int(np.ceil(np.linalg.norm(v[b] - v[a]) / BLADE_POINT_SPACING))
-            if n > 1:
-                pts.append(v[a] + np.linspace(0.0, 1.0, n + 1)[1:-1, None] * (v[b] - v[a]))
+    pts = [np.concatenate([np.asarray(p.vertices, dtype=float), edge_points(p.vertices, p.triangles, BLADE_POINT_SPACING)])
+           for p in obj.model.parts if p.affordance == "cut"]
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 

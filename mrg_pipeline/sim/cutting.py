@@ -106,6 +106,7 @@ import sapien
 from scipy.spatial import ConvexHull
 
 from mrg_pipeline.scene.library.foods import CUT_RESISTANCE_N, DEFAULT_CUT_RESISTANCE_N
+from mrg_pipeline.scene.library.mesh import edge_points
 from mrg_pipeline.scene.library.model import Collision, ObjectModel
 
 #: Affordance of a blade part (scene library), and the object kind of foods.
@@ -198,18 +199,8 @@ def cut_resistance(model: ObjectModel) -> float:
 def blade_samples(model: ObjectModel, spacing: float = SAMPLE_SPACING_M) -> np.ndarray:
     """Sample points of the blade (object frame): its vertices and points at most ``spacing``
     apart along every edge of its triangle mesh."""
-    pts = [blade_vertices(model)]
-    for p in model.parts:
-        if p.affordance != BLADE_AFFORDANCE:
-            continue
-        v = np.asarray(p.vertices, float)
-        t = np.asarray(p.triangles, int)
-        edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
-        for a, b in edges:
-            n = int(np.ceil(np.linalg.norm(v[b] - v[a]) / spacing))
-            if n > 1:
-                s = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
-                pts.append(v[a] + s * (v[b] - v[a]))
+    pts = [blade_vertices(model)] + [edge_points(p.vertices, p.triangles, spacing)
+                                     for p in model.parts if p.affordance == BLADE_AFFORDANCE]
     return np.unique(np.round(np.concatenate(pts), 6), axis=0)
 
 
@@ -261,16 +252,7 @@ def other_hull_points(body: sapien.physx.PhysxRigidDynamicComponent) -> list[np.
 def hull_edge_samples(points: np.ndarray, spacing: float = SAMPLE_SPACING_M) -> np.ndarray:
     """The convex hull's vertices and points at most ``spacing`` apart along its edges."""
     hull = ConvexHull(points)
-    v = points[hull.vertices]
-    t = hull.simplices
-    edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
-    out = [v]
-    for a, b in edges:
-        n = int(np.ceil(np.linalg.norm(points[b] - points[a]) / spacing))
-        if n > 1:
-            s = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
-            out.append(points[a] + s * (points[b] - points[a]))
-    return np.concatenate(out)
+    return np.concatenate([points[hull.vertices], edge_points(points, hull.simplices, spacing)])
 
 
 def _x_to(axis: np.ndarray) -> sapien.Pose:

@@ -54,6 +54,22 @@ def face_areas(mesh: Mesh) -> np.ndarray:
     return np.linalg.norm(n, axis=1) / 2.0
 
 
+def edge_points(vertices: np.ndarray, triangles: np.ndarray, spacing: float) -> np.ndarray:
+    """Points strictly between the ends of every undirected edge of ``triangles``, evenly
+    spaced so that no two consecutive points of an edge (its ends included) are more than
+    ``spacing`` apart: an edge of length L gets ``ceil(L / spacing) − 1`` points. With the
+    vertices themselves this samples a mesh's edges (a straight blade is one edge between two
+    vertices, so a food under its middle must still meet a sample)."""
+    v = np.asarray(vertices, dtype=float)
+    t = np.asarray(triangles, dtype=int)
+    out = [np.zeros((0, 3))]
+    for a, b in np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0):
+        n = int(np.ceil(np.linalg.norm(v[b] - v[a]) / spacing))
+        if n > 1:
+            out.append(v[a] + np.linspace(0.0, 1.0, n + 1)[1:-1, None] * (v[b] - v[a]))
+    return np.concatenate(out)
+
+
 def is_closed(mesh: Mesh) -> bool:
     """True when every directed edge (a→b) has exactly one partner (b→a) and none repeats.
 
