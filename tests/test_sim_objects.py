@@ -78,3 +78,26 @@ def test_part_ids_appear_in_segmentation():
         assert obj.entity_id in set(np.unique(seg[..., 1]).tolist())
         mask = obj.affordance_mask(seg)
         assert {AFFORDANCES[k] for k in np.unique(mask) if k} == {a for _, a in obj.part_ids.values()}
+
+
+def _overlap_speed(bound: float | None) -> float:
+    """Two bowls (no gravity) built 1 cm into each other: their top speed over 3 steps."""
+    scene = sapien.Scene()
+    scene.set_timestep(1 / 500)
+    model = make_instance("bowl", "seen", np.random.default_rng(0))
+    half = float(np.ptp(np.concatenate([np.asarray(c.points) for c in model.collisions])[:, 0])) / 2
+    objs = [build_object(scene, model, Pose((x, 0.0, 0.5)), f"bowl{i}", max_depenetration_velocity=bound)
+            for i, x in enumerate((0.0, 2 * half - 0.01))]
+    for o in objs:
+        o.body.disable_gravity = True
+    speed = 0.0
+    for _ in range(3):
+        scene.step()
+        speed = max([speed] + [float(np.linalg.norm(o.body.linear_velocity)) for o in objs])
+    return speed
+
+
+def test_max_depenetration_velocity_bounds_the_push_out_of_an_overlap():
+    unbounded = _overlap_speed(None)
+    assert unbounded > 1.0  # PhysX resolves a 1 cm overlap at once
+    assert _overlap_speed(0.2) <= 0.2 + 1e-6 < unbounded

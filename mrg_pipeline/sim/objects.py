@@ -79,8 +79,10 @@ def _collision_shape(c: Collision, material: sapien.physx.PhysxMaterial) -> sapi
 
 def build_object(scene: sapien.Scene, model: ObjectModel, pose: Pose, name: str, *,
                  solver_position_iterations: int = 20, solver_velocity_iterations: int = 2,
-                 crease_deg: float = 35.0) -> BuiltObject:
-    """Add ``model`` to ``scene`` at ``pose`` (object frame → world) as entity ``name``."""
+                 crease_deg: float = 35.0, max_depenetration_velocity: float | None = None) -> BuiltObject:
+    """Add ``model`` to ``scene`` at ``pose`` (object frame → world) as entity ``name``;
+    ``max_depenetration_velocity`` (m/s) bounds how fast the solver pushes it out of an overlap
+    (``sim.world.PhysicsConfig``; None: PhysX's unbounded default)."""
     entity = sapien.Entity()
     entity.set_name(name)
     render = sapien.render.RenderBodyComponent()
@@ -103,6 +105,8 @@ def build_object(scene: sapien.Scene, model: ObjectModel, pose: Pose, name: str,
         body.attach(shape)
     body.set_solver_position_iterations(solver_position_iterations)
     body.set_solver_velocity_iterations(solver_velocity_iterations)
+    if max_depenetration_velocity is not None:
+        body.set_max_depenetration_velocity(float(max_depenetration_velocity))
     entity.add_component(body)
     entity.set_pose(_sapien_pose(pose))
     scene.add_entity(entity)

@@ -37,6 +37,16 @@ class PhysicsConfig:
     #: 1 cm). With 1 cm, a held spoon near a bowl's rim got a spurious contact impulse that
     #: spun it at 600 rad/s in one step; 3 mm keeps contacts physical at our speeds.
     contact_offset: float = 0.003
+    #: Fastest speed (m/s) at which the solver may push an object out of another body it
+    #: overlaps (PhysX's default is unbounded; beads have their own bound,
+    #: ``sim.contents.MAX_DEPENETRATION_VELOCITY``). Rigid objects never overlap by more than
+    #: the solver's slop, so any overlap is a contact-generation artefact: in kitchen-demo's
+    #: arnet episode a spoon-head piece and a bowl-rim piece 2–5 mm apart got, in one step and
+    #: with neither moving, a new contact pair 9.6 mm deep with its normal flipped (the
+    #: neighbouring pieces' pairs kept their +2–6 mm); resolved at once it threw the bowl and
+    #: spoon at 11 m/s ("physics unstable"). Bounded, the spurious pair is gone in a few steps
+    #: and that episode succeeds (0.3 and 1 m/s both did). Real motions here are ≤ 0.5 m/s.
+    max_depenetration_velocity: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -73,7 +83,10 @@ class World:
         self._build_room()
         self.robot: Robot = load_robot(self.sim, layout.ROBOT_BASE)
         self.robot.set_qpos(self.robot.HOME_Q, self.robot.OPEN)
-        self.objects: list[BuiltObject] = [build_object(self.sim, o.model, o.pose, o.name) for o in scene.objects]
+        self.objects: list[BuiltObject] = [
+            build_object(self.sim, o.model, o.pose, o.name, max_depenetration_velocity=physics.max_depenetration_velocity)
+            for o in scene.objects
+        ]
         self.beads: list[sapien.Entity] = []
         self.crumbs: list[sapien.Entity] = []
         bead_owner: list[int] = []
