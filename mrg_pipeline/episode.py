@@ -22,7 +22,7 @@ from __future__ import annotations
 import datetime as _dt
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -153,11 +153,12 @@ class _Episode:
 
     def __init__(self, spec: SceneSpec, method: str, physics: PhysicsConfig, criteria: Criteria, rec: _Recorder,
                  variant: str | None = None, checkpoint: str | None = None, reuse=None, loaded=None,
-                 point_choice: str = "centroid"):
+                 point_choice: str = "centroid", load_wall: float = 0.0):
         self.spec, self.method_name, self.physics, self.criteria, self.rec = spec, method, physics, criteria, rec
         self.variant, self.checkpoint = variant, checkpoint
-        #: The method loaded before the file was opened (None: the oracle, or unavailable).
-        self.loaded = loaded
+        #: The method loaded before the file was opened (None: the oracle, or unavailable), and
+        #: the wall time that took (s; reported in the mrg stage's message, not in its time).
+        self.loaded, self.load_wall = loaded, load_wall
         self.point_choice = point_choice
         #: A re-run from a recorded episode (mrg_pipeline.bench.restage.Reuse): it records the
         #: parent's stages before the chosen one and hands on their outputs; None for a fresh run.
@@ -208,7 +209,9 @@ class _Episode:
         else:
             graph = method.build_mrg(cap)
             rec(topics.MRG_GRAPH, lambda: encode.graph_msg(graph, variant=method.variant), ts)
-            rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0, f"{len(graph.nodes)} nodes, {len(graph.edges)} edges")
+            loaded_note = f"; models loaded in {self.load_wall:.2f} s before the episode" if self.loaded is not None else ""
+            rec.event(remaining.pop(0), "ok", ts, ts, time.perf_counter() - t0,
+                      f"{len(graph.nodes)} nodes, {len(graph.edges)} edges{loaded_note}")
 
             # ---- recognition
             t0 = time.perf_counter()
@@ -349,11 +352,13 @@ def run_episode(
     scene = instantiate(spec)  # validation errors surface here, before any file exists
     scene_wall = time.perf_counter() - t_start
     loaded = None
+    t_load = time.perf_counter()
     if method != "oracle":  # the oracle needs the capture's GT; the others load now (their hashes are recorded)
         try:
             loaded = make_method(method, ground_truth=None, variant=variant, checkpoint=checkpoint)
         except MethodUnavailable:
             pass  # recorded as "not available" by the mrg stage
+    load_wall = time.perf_counter() - t_load
     info = EpisodeInfo(episode_id=out.stem, scene=spec.name, split=spec.split, method=method, seed=spec.seed,
                        parent_id=reuse.parent_id if reuse is not None else "",
                        checkpoints=method_checkpoints(loaded) if loaded is not None else {})
@@ -371,14 +376,14 @@ def run_episode(
         "point_choice": point_choice,
         "criteria": criteria.source,
         "schema_version": topics.SCHEMA_VERSION,
-        "physics": f"dt={physics.timestep:.6g}s pos_iters={physics.position_iterations} vel_iters={physics.velocity_iterations}",
+        "physics": " ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in asdict(physics).items()),
     }
     if reuse is not None:
         meta.update(reuse.metadata)
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out, meta)
     rec = _Recorder(writer, progress or (lambda stage, status, wall: None))
-    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint, reuse, loaded, point_choice)
+    episode = _Episode(spec, method, physics, criteria, rec, variant, checkpoint, reuse, loaded, point_choice, load_wall)
     with writer:
         episode.run(scene, scene_wall)
         o = episode.outcome
