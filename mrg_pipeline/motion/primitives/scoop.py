@@ -210,6 +210,12 @@ succeeds (1 bead). The remaining failures and their causes:
   not kept: the cone from the container's floor for every action (inter-05 lost its beads, 0;
   inter-01 2, was 5; inter-13 ran, 0 beads); the rung also trying a dip 8 mm under the surface
   where that clears flatter (intra-01 then runs at 48°, 0 beads, and inter-13, at 32°, 0).
+* Sideways rung yaws (2026-12-14, after the depenetration bound of ``sim.world``, at which
+  seen-09 succeeds unchanged, 23 beads): seen-01's dip at yaw 70 leaned the gripper's approach
+  out beyond the bowl and straightened the elbow (singular value 0.004: the 5.1 mm residual; a
+  tip nearer the base, −0.3…0.45 R, or a pitch of 32–52° did not plan either). Actions 8–9 (the
+  rung, :data:`RUNG_YAWS` ±90°, tried after every other variant, so no plan that was found
+  before changes) point the head sideways: seen-01 plans (action 8) and succeeds, 3 beads.
 
 Head model: the tip is ``functional_tip`` ahead of the head's observed centroid along the
 handle. A head whose observed centroid stands more than :data:`DISH_MIN_Z` above the table is
@@ -252,6 +258,11 @@ from mrg_pipeline.motion.primitives.base import (
 #: targets so far out that the high pitched pose is out of reach (paper-intra-13, -inter-13);
 #: with the dip they also model the wall from the container's floor (module docstring).
 SCOOP_YAWS = (0.0, 40.0, -40.0, 70.0)
+#: Further head yaws of the fallback rung (actions from 2·len(SCOOP_YAWS) on, tried after every
+#: other variant; deg): the head pointing sideways, so that the tip-down pitch leans the
+#: gripper's approach sideways instead of out beyond the target, where the arm is stretched
+#: (paper-seen-01: the elbow straight, 5.1 mm residual, at yaw 70).
+RUNG_YAWS = (90.0, -90.0)
 #: Tip-down pitch of a dish while it is pushed (rad): past its rim's slope (≈ 50°), so its rim
 #: leads at the floor.
 DISH_PUSH_PITCH = math.radians(58.0)
@@ -379,7 +390,9 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     if np.linalg.norm(toward) < 0.15 * R or (DIP and DIP_AWAY):  # contents in the middle: push away from the base
         toward = horizontal(c)
     u = unit(toward, np.array([1.0, 0.0, 0.0]))
-    d = rot(UP, math.radians(SCOOP_YAWS[variant.action % len(SCOOP_YAWS)])) @ u
+    extra = variant.action - 2 * len(SCOOP_YAWS)
+    yaw_deg = RUNG_YAWS[extra % len(RUNG_YAWS)] if extra >= 0 else SCOOP_YAWS[variant.action % len(SCOOP_YAWS)]
+    d = rot(UP, math.radians(yaw_deg)) @ u
     yaw = yaw_to(dh0, d)
     n = np.cross(UP, d)
 
