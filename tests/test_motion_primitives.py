@@ -449,3 +449,26 @@ def test_scoop_dip_fallback_rung_models_the_wall_from_the_container_floor() -> N
     assert "tip_down" in names0 and "tip_down" not in names1
     assert th1 < th0 - math.radians(3.0)
     assert surf - DIP_DEPTH < DIP_FLOOR_MIN  # both dips go down to DIP_FLOOR_MIN (the bed's bottom)
+
+
+def test_scoop_rung_yaws_point_the_head_sideways() -> None:
+    """Actions from 2·len(SCOOP_YAWS) on (tried after every other variant) are the fallback
+    rung with the head yawed by RUNG_YAWS from the direction away from the base."""
+    import dataclasses
+
+    from mrg_pipeline.motion.primitives import ACTION_VARIANTS
+    from mrg_pipeline.motion.primitives.scoop import RUNG_YAWS, SCOOP_YAWS
+
+    assert ACTION_VARIANTS[Relation.SCOOP] == 2 * len(SCOOP_YAWS) + len(RUNG_YAWS)
+    base = CASES[Relation.SCOOP]
+    inputs = dataclasses.replace(base, contents_point=(OBJECT[0], OBJECT[1], 0.024))
+    c = np.array([OBJECT[0], OBJECT[1]])
+
+    def heading(action: int) -> float:
+        wps = {w.name: w for w in waypoints(inputs, GraspVariant(action=action))}
+        assert "tip_down" not in wps
+        tip = np.array(wps["dip"].tool_pose.p[:2]) - np.array(wps["over"].tool_pose.p[:2])  # in along the axis
+        return math.degrees(math.atan2(tip[1], tip[0]) - math.atan2(c[1], c[0]))
+
+    for k, yaw in enumerate(RUNG_YAWS):
+        assert (heading(2 * len(SCOOP_YAWS) + k) - yaw + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=1.0)

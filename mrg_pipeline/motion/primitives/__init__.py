@@ -43,7 +43,7 @@ PRIMITIVES: dict[Relation, Primitive] = {
 
 #: Number of relation-specific action alternatives.
 ACTION_VARIANTS: dict[Relation, int] = {
-    Relation.SCOOP: 10,  # 4 head yaws × (pitched high, pitched on the way down) + 2: scoop.SCOOP_YAWS, RUNG_YAWS
+    Relation.SCOOP: 12,  # 4 head yaws × (pitched high, pitched on the way down) + 4: scoop.SCOOP_YAWS, RUNG_YAWS
     Relation.POUR: 12,  # a teapot: 4 directions × 3 lips (pour.SHOULDER_SIDE_LIP)
     Relation.CUT: 3,
     Relation.CONTAIN: 5,

@@ -261,8 +261,8 @@ SCOOP_YAWS = (0.0, 40.0, -40.0, 70.0)
 #: Further head yaws of the fallback rung (actions from 2·len(SCOOP_YAWS) on, tried after every
 #: other variant; deg): the head pointing sideways, so that the tip-down pitch leans the
 #: gripper's approach sideways instead of out beyond the target, where the arm is stretched
-#: (paper-seen-01: the elbow straight, 5.1 mm residual, at yaw 70).
-RUNG_YAWS = (90.0, -90.0)
+#: (paper-seen-01: the elbow straight, 5.1 mm residual, at yaw 70; paper-intra-01 plans at 120).
+RUNG_YAWS = (90.0, -90.0, 120.0, -120.0)
 #: Tip-down pitch of a dish while it is pushed (rad): past its rim's slope (≈ 50°), so its rim
 #: leads at the floor.
 DISH_PUSH_PITCH = math.radians(58.0)
