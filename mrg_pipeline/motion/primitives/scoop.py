@@ -20,7 +20,8 @@ to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–
 every variant of actions 0–3; pitched on the straight way down, :data:`SCOOP_YAWS`) models
 the wall's cone from the container's floor under the bed (:data:`DIP_FLOOR_MIN` over the
 table, the dip's own prior) instead of from the observed floor, which with a bed is its
-surface: the same dip at a flatter pitch.
+surface: the same dip at a flatter pitch. Where no pitch clears the cone (a deep pot), the
+cylinder under the rim is the wall, with the tip further out (:data:`DIP_POT_TIPS`).
 
 A dish pitched 36–52° (what the handle allows over a bowl's or wok's rim) is only partly
 submerged in a bed: dipped 10 mm under the surface (relation-scoop, 300 or 500 beads) its
@@ -324,6 +325,9 @@ DIP_FLOOR_MIN = 0.009
 #: Where the tip goes down, as fractions of the opening's radius from its centre along the
 #: head's direction (the one at which the flattest pitch clears is kept, the first if equal).
 DIP_TIPS = (0.3, 0.15, 0.45, 0.0)
+#: ... and where no pitch clears the cone, with the cylinder under the rim as the wall (a pot's):
+#: the tip further out, so that the handle crosses the near rim further behind it (flatter).
+DIP_POT_TIPS = (0.7, 0.6, 0.45, 0.3)
 #: Unseen contents (deep pots): their surface taken this far over the observed floor (m).
 DIP_UNSEEN = 0.004
 #: ``DIP_AWAY``: point the head away from the robot's base (else toward the seen contents).
@@ -459,13 +463,17 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         pitches = np.arange(0.0, math.radians(82.0), math.radians(4.0))
         zt = lambda th, zl=z_low: zl + _below_tip(float(th), h, ell)
         best = None
-        for k in DIP_TIPS:
-            p = c + k * R * d
-            for th in pitches:
-                if clears(p, zt(th), th):
-                    if best is None or th < best[1] - 1e-9:
-                        best = (p, float(th))
-                    break
+        for cone in (True, False):  # the cone; where no pitch clears it, the cylinder (a pot)
+            wall["cone"] = cone
+            for k in (DIP_TIPS if cone else DIP_POT_TIPS):
+                p = c + k * R * d
+                for th in pitches:
+                    if clears(p, zt(th), th):
+                        if best is None or th < best[1] - 1e-9:
+                            best = (p, float(th))
+                        break
+            if best is not None:
+                break
         if best is None:
             best = (c + DIP_TIPS[0] * R * d, float(DISH_PUSH_PITCH if dish else FLAT_PUSH_PITCH))
         p, th_d = best
