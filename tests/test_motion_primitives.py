@@ -472,3 +472,27 @@ def test_scoop_rung_yaws_point_the_head_sideways() -> None:
 
     for k, yaw in enumerate(RUNG_YAWS):
         assert (heading(2 * len(SCOOP_YAWS) + k) - yaw + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=1.0)
+
+
+def test_scoop_dip_into_a_deep_pot_takes_the_cylinder_as_its_wall(monkeypatch) -> None:
+    """Where no pitch clears the cone from the floor's edge to the rim (a deep pot, its contents
+    unseen), the dip is sought with the cylinder under the rim as the wall, its tip at
+    DIP_POT_TIPS; a bowl's dip clears the cone and does not use them."""
+    import dataclasses
+    import importlib
+
+    scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    base = CASES[Relation.SCOOP]
+    pot = dataclasses.replace(base, target_height=0.10, target_rim_height=0.10, target_floor_height=0.0235,
+                              target_opening_radius=0.05, contents_point=None)
+    bowl = dataclasses.replace(base, target_floor_height=0.024, contents_point=(OBJECT[0], OBJECT[1], 0.024))
+
+    def dip(inputs: PrimitiveInputs, tips: tuple[float, ...]) -> np.ndarray:
+        monkeypatch.setattr(scoop_mod, "DIP_POT_TIPS", tips)
+        return np.array({w.name: w for w in waypoints(inputs, GraspVariant(action=0))}["dip"].tool_pose.p)
+
+    far, near = dip(pot, (0.7,)), dip(pot, (0.3,))
+    c = np.array([OBJECT[0], OBJECT[1]])
+    d = c / np.linalg.norm(c)  # the head points away from the base
+    assert float((far[:2] - c) @ d) > float((near[:2] - c) @ d) + 0.01  # the tip further out
+    assert np.allclose(dip(bowl, (0.7,)), dip(bowl, (0.3,)))
