@@ -59,6 +59,14 @@ handle stay inside the opening (the head's front half) or inside the cone from t
 edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
 pot's wall), or above the rim.
 
+Current status (2026-12-14, ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of paper.yaml,
+after the pot's wall and the sideways rung yaws, last bullets below): 8/12 (seen-01 3 beads,
+seen-09 23, seen-13 6, intra-05 28, inter-01 5, inter-05 6, inter-09 1, inter-13 1),
+kitchen-demo 5, relation-scoop 9. Failing: seen-05 (turner in a pan) and intra-13 (fork in a
+pan) 0 beads: a flat head can only leave the bed tip-down (the handle over the rim), and the
+beads roll off its tip; intra-01 0 beads (its only reachable variant, a 45° tilted grasp, clears
+no pitch, so the unchecked 58° fallback dips); intra-09 unreachable (``tip_down``, 9.4 mm).
+
 Status (measured 2026-12-14 with ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of
 paper.yaml, and ``mrg-run --scene relation-scoop``): before the climb 0/12 and relation-scoop
 failed; with it 2/12 (inter-05 keeps 2 beads, inter-09 5: ladles in woks) and relation-scoop
