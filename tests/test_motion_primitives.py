@@ -496,3 +496,38 @@ def test_scoop_dip_into_a_deep_pot_takes_the_cylinder_as_its_wall(monkeypatch) -
     d = c / np.linalg.norm(c)  # the head points away from the base
     assert float((far[:2] - c) @ d) > float((near[:2] - c) @ d) + 0.01  # the tip further out
     assert np.allclose(dip(bowl, (0.7,)), dip(bowl, (0.3,)))
+
+
+def test_scoop_flat_head_lifts_out_over_the_rim_seen_over_the_opening(monkeypatch) -> None:
+    """A flat head (fork, turner) in a pan takes the rim seen over the opening
+    (``target_rim_height``, the pan's handle left out) and, lifted out, moves out toward the far
+    wall where that lets it be flatter (LIFT_REACH): tipped down, the beads roll off it. A dish
+    keeps the target's top as its rim."""
+    import dataclasses
+    import importlib
+
+    scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    base = CASES[Relation.SCOOP]
+    pan = dict(target_height=0.062, target_floor_height=0.02, target_opening_radius=0.09,
+               contents_point=(OBJECT[0], OBJECT[1], 0.023))
+    flat = dataclasses.replace(base, functional_offset=(0.08, 0.0, -0.009), **pan)  # head centroid 3 mm up
+    dh = np.array([1.0, 0.0, 0.0])
+
+    def lift_pitches(inputs: PrimitiveInputs) -> list[float]:
+        g = grasp_frame(inputs)
+        wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
+        out = []
+        for k in range(1, scoop_mod.LIFT_STEPS + 1):
+            q = wps[f"lift{k}"].tool_pose.matrix()[:3, :3] @ g.r.T
+            out.append(-float((q @ dh)[2]))  # sin of the tip-down pitch
+        return out
+
+    seen_top = lift_pitches(flat)
+    seen_rim = lift_pitches(dataclasses.replace(flat, target_rim_height=0.042))
+    assert seen_rim[0] < seen_top[0] - math.sin(math.radians(2.0))
+    monkeypatch.setattr(scoop_mod, "LIFT_REACH", 0.0)
+    in_place = lift_pitches(dataclasses.replace(flat, target_rim_height=0.042))
+    assert all(a <= b + 1e-9 for a, b in zip(seen_rim, in_place)) and seen_rim[0] < in_place[0] - 1e-3
+    dish = dataclasses.replace(base, **pan)
+    names = lambda i: [(w.name, np.round(w.tool_pose.matrix(), 9).tolist()) for w in waypoints(i, GraspVariant())]  # noqa: E731
+    assert names(dataclasses.replace(dish, target_rim_height=0.042)) == names(dish)

@@ -176,6 +176,9 @@ class AffordancePoints:
     held_body_radius: float = 0.0
     #: Centroid of the target's seen contents (``None``: none seen), see :func:`contents_point`.
     contents_point: tuple[float, float, float] | None = None
+    #: Scoop: the target's rim, its seen top over the opening only (a pan's or wok's handle,
+    #: outside it, left out); ``None``: ``target_top_z`` (every other relation).
+    target_rim_z: float | None = None
 
 
 def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
@@ -431,6 +434,9 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
 #: A blade lying on the table is seen 2–3.5 mm up (its thickness): its ``cut`` points lower than
 #: this (m) are the table's, where a learned mask spills past the blade's edge.
 BLADE_TABLE_BAND = 0.001
+#: Scoop: the target's points up to this far (m) beyond its opening's radius (its wall) give its
+#: rim (``AffordancePoints.target_rim_z``).
+RIM_BAND = 0.01
 
 
 def _largest_blob(region: np.ndarray) -> np.ndarray:
@@ -532,6 +538,10 @@ def affordance_points(
     radius = float(np.max(np.ptp(e_pts[:, :2], axis=0)) / 2)
     floor_z = float(np.percentile(e_pts[:, 2], 5))
     contents = contents_point(target, effect_pt, radius, floor_z, top, capture)
+    rim_z = None
+    if relation is Relation.SCOOP:  # the seen top over the opening (+ its wall), handle left out
+        over = t_pts[np.linalg.norm(t_pts[:, :2] - effect_pt[:2], axis=1) <= radius + RIM_BAND]
+        rim_z = min(top, float(np.percentile(over[:, 2], 99))) if len(over) else None
     return AffordancePoints(
         relation=relation,
         grasped=grasped_name,
@@ -557,4 +567,5 @@ def affordance_points(
         grasp_part=g_name,
         held_body_radius=body_radius,
         contents_point=contents,
+        target_rim_z=rim_z,
     )  # type: ignore[arg-type]

@@ -59,6 +59,16 @@ handle stay inside the opening (the head's front half) or inside the cone from t
 edge to the rim (the rest; where no pitch keeps inside it, the cylinder under the rim: a
 pot's wall), or above the rim.
 
+Flat heads in pans (2026-12-14): a flat head takes the rim seen over the target's opening
+(``target_rim_height``: ``stages.affordance``'s ``target_rim_z``, the pan's handle left out:
+seen-05 4.2 cm, was 6.1 with the handle; intra-13 5.3, was 6.9), and each lift step may move it
+out along its direction by up to :data:`LIFT_REACH` where that lets it be flatter (the handle
+crosses the near rim further behind the tip). paper-intra-13 (fork in a pan) then carries 12
+beads (was 0: the beads rolled off the fork's tines tipped 15–20° down in the first lift steps,
+now 12° and 7°); seen-09 still 23 (its plan changed, lift3–4 further out); seen-05's turner
+still loses its 19 beads in the first lift step (tipped 24° → 8° down: a flat blade keeps no
+rolling bead tipped down). A dish keeps the target's top as its rim: its plans are unchanged.
+
 Current status (2026-12-14, ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of paper.yaml,
 after the pot's wall and the sideways rung yaws, last bullets below): 8/12 (seen-01 3 beads,
 seen-09 23, seen-13 6, intra-05 28, inter-01 5, inter-05 6, inter-09 1, inter-13 1),
@@ -353,6 +363,8 @@ DIP_OUT = 0.010
 #: Straight steps of the lift out of the bed, each as flat as the rim allows (8: inter-01 lost
 #: its beads).
 LIFT_STEPS = 4
+#: How far a flat head may move out along its direction during each lift step (m).
+LIFT_REACH = 0.02
 
 
 #: Sample points of the gripper base and its collar in the tool frame, from the one model of the
@@ -394,6 +406,11 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
     ell = inputs.functional_tip or inputs.functional_half_length or DEFAULT_TIP
     dish = f0[2] > DISH_MIN_Z
     h = DISH_LIP_RATIO * f0[2] if dish else 0.0
+    if dish:
+        # a dish keeps the target's seen top as its rim (a pan's or wok's handle included; its
+        # plans were measured so): beads stay in its cavity tipped down. A flat head takes the
+        # rim seen over the opening (``target_rim_height``), so that it levels sooner
+        rim = inputs.target_height
     # the tool's tip at rest: a dish's rim, a flat head's lower edge
     tip0 = np.array([f0[0], f0[1], h]) + ell * dh0
 
@@ -516,10 +533,18 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         z_out = rim + 0.02 + _below_tip(0.0, h, ell)
         for k in range(1, LIFT_STEPS + 1):
             z = z0 + (z_out - z0) * k / LIFT_STEPS
-            for t in np.linspace(HOLD_PITCH, th, 12):
-                if clears(p, z, float(t)):
-                    th = float(t)
-                    break
+            # a flat head also moves out toward the far wall where that lets it be flatter
+            # (the handle crosses the near rim further behind the tip): tipped down, the beads
+            # roll off it (LIFT_REACH)
+            lifted = None
+            for s in ((0.0,) if dish else np.linspace(0.0, LIFT_REACH, 5)):
+                for t in np.linspace(HOLD_PITCH, th, 12):
+                    if clears(p + s * d, z, float(t)):
+                        if lifted is None or t < lifted[1] - 1e-9:
+                            lifted = (p + s * d, float(t))
+                        break
+            if lifted is not None:
+                p, th = lifted
             wps.append(Waypoint(f"lift{k}", pose(p, z, th), linear=True))
         return wps + [
             Waypoint("scoop_up", pose(p, z_out, HOLD_PITCH), linear=True),
