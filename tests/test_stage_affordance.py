@@ -74,6 +74,19 @@ def test_contents_point_is_where_the_beads_lie(demo):
     assert pts.target_floor_z < pts.contents_point[2] < pts.target_top_z
 
 
+def test_scoop_rim_is_the_seen_top_over_the_opening(demo):
+    # a bowl has no handle: its rim seen over the opening is its top; other relations leave it
+    # to the target's top (None)
+    world, cap, gt = demo
+    oracle = make_method("oracle", ground_truth=gt)
+    sub, obj = oracle.segment(cap, gt.boxes[0]), oracle.segment(cap, gt.boxes[1])
+    pts = affordance_points(Relation.SCOOP, sub, obj, cap)
+    assert pts.target_rim_z is not None and pts.target_rim_z <= pts.target_top_z
+    assert pts.target_rim_z == pytest.approx(world.objects[1].model.height, abs=0.005)
+    pour = affordance_points(Relation.POUR, oracle.segment(cap, gt.boxes[2]), obj, cap)
+    assert pour.target_rim_z is None
+
+
 def test_contain_grasps_the_item_and_targets_the_container(demo):
     world, cap, gt = demo
     oracle = make_method("oracle", ground_truth=gt)
