@@ -73,3 +73,18 @@ def test_point_choice_is_recorded_and_kept_by_a_rerun(tmp_path, monkeypatch, cap
     with pytest.raises(SystemExit) as bad:  # argparse's usage error
         main(["--scene", "kitchen-demo", "--point-choice", "mode", "--out", str(tmp_path / "x")])
     assert bad.value.code == 2 and "invalid choice: 'mode'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_default_command_completes_kitchen_demos_task(tmp_path, capsys):
+    """``mrg-run --scene kitchen-demo``: the shipped AR-Net and AffNet, mink, SAPIEN; the task
+    (spoon scoop bowl) is recognised and completed, and the file says so."""
+    from mrg_pipeline.record.reader import EpisodeReader
+
+    out = tmp_path / "demo.mcap"
+    assert main(["--scene", "kitchen-demo", "--out", str(out), "--quiet"]) == 0
+    reader = EpisodeReader(out)
+    assert reader.episode["method"] == "arnet"
+    assert reader.result["outcome"] == "success", reader.result
+    outcome = [m.message for m in reader.messages(["/outcome"])][-1]
+    assert dict(outcome.measurements)["beads_on_head"] >= 1
