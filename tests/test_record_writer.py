@@ -135,6 +135,26 @@ def test_exception_leaves_a_complete_file_marked_failed(tmp_path: Path) -> None:
     assert result == {"status": "failed", "error": "ValueError: model exploded"}
 
 
+def test_an_interrupt_reported_as_another_exception_is_marked_interrupted(tmp_path: Path) -> None:
+    # a C extension that caught the Ctrl-C raises TypeError instead (mrg_pipeline.interrupts)
+    import os
+    import signal
+
+    from mrg_pipeline import interrupts
+
+    path = tmp_path / "ep.mcap"
+    with pytest.raises(TypeError):
+        with interrupts.recorded(), EpisodeWriter(path, {"episode_id": "x"}) as writer:
+            writer.write_proto(topics.STAGE, mrg_pb2.StageEvent(stage="capture"), 0)
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                for _ in range(1000):
+                    pass
+            except KeyboardInterrupt:
+                raise TypeError("incompatible function arguments") from None
+    assert EpisodeReader(path).result["status"] == "interrupted"
+
+
 def test_leaving_the_block_closes_as_finished(tmp_path: Path) -> None:
     path = tmp_path / "ep.mcap"
     with EpisodeWriter(path, {"episode_id": "x"}) as writer:

@@ -7,11 +7,14 @@ import os
 import re
 import sys
 from pathlib import Path
-from typing import NoReturn, Sequence
+from typing import Callable, NoReturn, Sequence, TypeVar
 
+from mrg_pipeline import interrupts
 from mrg_pipeline.cli._common import run_main
 from mrg_pipeline.errors import MrgError, UnknownNameError
 from mrg_pipeline.scene.spec import load_scene, parse_task_option
+
+T = TypeVar("T")
 
 DEFAULT_SCENE = "kitchen-demo"
 
@@ -101,11 +104,9 @@ def _body(argv: Sequence[str] | None) -> int:
         if not args.quiet:
             print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
 
-    try:
-        result = run_episode(spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint,
-                             point_choice=args.point_choice or "centroid")
-    except KeyboardInterrupt:
-        _interrupted(out)
+    result = _interruptible(out, lambda: run_episode(
+        spec, args.method, out, progress=progress, variant=args.variant, checkpoint=args.checkpoint,
+        point_choice=args.point_choice or "centroid"))
     print(result.path)
     return 0
 
@@ -150,13 +151,25 @@ def _from_episode(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"mrg-run: {stage:<12} {status:<14} {wall:6.2f} s", file=sys.stderr, flush=True)
 
-    try:
-        result = rerun_episode(old, args.from_stage, out, method=method, variant=args.variant,
-                               checkpoint=args.checkpoint, progress=progress, point_choice=args.point_choice)
-    except KeyboardInterrupt:
-        _interrupted(out)
+    result = _interruptible(out, lambda: rerun_episode(
+        old, args.from_stage, out, method=method, variant=args.variant, checkpoint=args.checkpoint,
+        progress=progress, point_choice=args.point_choice))
     print(result.path)
     return 0
+
+
+def _interruptible(out: Path, run: Callable[[], T]) -> T:
+    """``run()``, with Ctrl-C ending the process as :func:`_interrupted` (also when a C
+    extension reported the interrupt as another exception, :mod:`mrg_pipeline.interrupts`)."""
+    with interrupts.recorded():
+        try:
+            return run()
+        except KeyboardInterrupt:
+            _interrupted(out)
+        except Exception:
+            if interrupts.received():
+                _interrupted(out)
+            raise
 
 
 def _interrupted(out: Path) -> NoReturn:

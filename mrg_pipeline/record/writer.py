@@ -14,7 +14,9 @@ Used as a context manager, the writer closes the file whatever happens inside th
 
 * the block ends normally and :meth:`close` was not called → ``result`` ``{"status": "finished"}``;
 * ``KeyboardInterrupt`` (Ctrl-C) or ``SystemExit`` → ``{"status": "interrupted", "error": ...}``;
-* any other exception → ``{"status": "failed", "error": "<type>: <message>"}``;
+* any other exception → ``{"status": "failed", "error": "<type>: <message>"}``, unless it is a
+  Ctrl-C that a C extension turned into another exception (:mod:`mrg_pipeline.interrupts`):
+  then ``interrupted``;
 
 and the file is renamed to its final name in every case (the exception still propagates), so
 an interrupted episode is a readable, complete file whose ``result`` says it was interrupted.
@@ -56,6 +58,7 @@ from mcap.writer import Writer as McapWriter
 from mcap_protobuf.schema import build_file_descriptor_set
 
 import mrg_pipeline
+from mrg_pipeline import interrupts
 from mrg_pipeline.errors import RecordingError
 from mrg_pipeline.record import topics
 from mrg_pipeline.record.foxglove import ros2_string_cdr
@@ -249,7 +252,7 @@ class EpisodeWriter:
             self._closed = True
             self._stream.close()
             return
-        if isinstance(exc, Exception):
+        if isinstance(exc, Exception) and not interrupts.received():
             result = {"status": STATUS_FAILED, "error": f"{type(exc).__name__}: {exc}"}
         else:
             result = {"status": STATUS_INTERRUPTED, "error": type(exc).__name__}
