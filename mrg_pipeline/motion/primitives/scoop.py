@@ -249,6 +249,7 @@ tip's lower edge is its lowest point at any tip-down pitch.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -390,6 +391,20 @@ def _below_tip(theta: float, h: float, ell: float) -> float:
     return tip - (h * (x / ell) ** 2 * c - x * s)
 
 
+def _flattest(points: list[np.ndarray], pitches: np.ndarray,
+              clears_at: Callable[[np.ndarray, float], bool]) -> tuple[np.ndarray, float] | None:
+    """Of ``points``, the one that clears at the smallest of ``pitches`` (ascending: flattest
+    first), with that pitch; the earlier point when equal; None when none clears at any."""
+    best: tuple[np.ndarray, float] | None = None
+    for p in points:
+        for th in pitches:
+            if clears_at(p, float(th)):
+                if best is None or th < best[1] - 1e-9:
+                    best = (p, float(th))
+                break
+    return best
+
+
 def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
     """Grasp the scooping tool, lift it, push its head under the contents against the wall,
     level it, lift it out and hold 1 s (module docstring)."""
@@ -490,13 +505,8 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         best = None
         for cone in (True, False):  # the cone; where no pitch clears it, the cylinder (a pot)
             wall["cone"] = cone
-            for k in (DIP_TIPS if cone else DIP_POT_TIPS):
-                p = c + k * R * d
-                for th in pitches:
-                    if clears(p, zt(th), th):
-                        if best is None or th < best[1] - 1e-9:
-                            best = (p, float(th))
-                        break
+            best = _flattest([c + k * R * d for k in (DIP_TIPS if cone else DIP_POT_TIPS)], pitches,
+                             lambda q, th: clears(q, zt(th), th))
             if best is not None:
                 break
         if best is None:
@@ -536,13 +546,8 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             # a flat head also moves out toward the far wall where that lets it be flatter
             # (the handle crosses the near rim further behind the tip): tipped down, the beads
             # roll off it (LIFT_REACH)
-            lifted = None
-            for s in ((0.0,) if dish else np.linspace(0.0, LIFT_REACH, 5)):
-                for t in np.linspace(HOLD_PITCH, th, 12):
-                    if clears(p + s * d, z, float(t)):
-                        if lifted is None or t < lifted[1] - 1e-9:
-                            lifted = (p + s * d, float(t))
-                        break
+            lifted = _flattest([p + s * d for s in ((0.0,) if dish else np.linspace(0.0, LIFT_REACH, 5))],
+                               np.linspace(HOLD_PITCH, th, 12), lambda q, t, z=z: clears(q, z, t))
             if lifted is not None:
                 p, th = lifted
             wps.append(Waypoint(f"lift{k}", pose(p, z, th), linear=True))
