@@ -7,12 +7,14 @@ the handler raises and reports ``TypeError: incompatible function arguments`` in
 clean Ctrl-C surfaced as a crash and the episode file said ``failed``. :func:`recorded` puts in
 a handler that first records the signal, then raises ``KeyboardInterrupt`` as Python's own
 does; :func:`received` tells whoever sees the resulting exception (the episode writer, the
-command) that it is an interrupt, whatever its type.
+command) that it is an interrupt, whatever its type, and :func:`raised` turns such an exception
+back into ``KeyboardInterrupt`` (mrg-run, and each mrg-bench worker).
 """
 
 from __future__ import annotations
 
 import signal
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
@@ -28,10 +30,14 @@ def _handler(signum: int, frame: FrameType | None) -> None:
 
 @contextmanager
 def recorded() -> Iterator[None]:
-    """Within the block, SIGINT is recorded before ``KeyboardInterrupt`` is raised (main thread
-    only); after it the previous handler is back and nothing is recorded."""
+    """Within the block, SIGINT is recorded before ``KeyboardInterrupt`` is raised; after it the
+    previous handler is back and nothing is recorded. Outside the main thread (where no signal
+    handler can be set, and none runs) the block changes nothing."""
     global _received
     _received = False
+    if threading.current_thread() is not threading.main_thread():  # signals reach the main thread only
+        yield
+        return
     previous = signal.signal(signal.SIGINT, _handler)
     try:
         yield
@@ -43,3 +49,16 @@ def recorded() -> Iterator[None]:
 def received() -> bool:
     """Whether SIGINT arrived inside the current :func:`recorded` block (False outside one)."""
     return _received
+
+
+@contextmanager
+def raised() -> Iterator[None]:
+    """:func:`recorded`, and an exception that leaves the block after a recorded SIGINT leaves
+    it as ``KeyboardInterrupt`` (chained to the exception it replaces)."""
+    with recorded():
+        try:
+            yield
+        except Exception as err:
+            if _received:
+                raise KeyboardInterrupt from err
+            raise

@@ -137,8 +137,7 @@ def test_exception_leaves_a_complete_file_marked_failed(tmp_path: Path) -> None:
 
 def test_an_interrupt_reported_as_another_exception_is_marked_interrupted(tmp_path: Path) -> None:
     # a C extension that caught the Ctrl-C raises TypeError instead (mrg_pipeline.interrupts)
-    import os
-    import signal
+    from swallowed_ctrl_c import swallow_a_ctrl_c
 
     from mrg_pipeline import interrupts
 
@@ -146,12 +145,7 @@ def test_an_interrupt_reported_as_another_exception_is_marked_interrupted(tmp_pa
     with pytest.raises(TypeError):
         with interrupts.recorded(), EpisodeWriter(path, {"episode_id": "x"}) as writer:
             writer.write_proto(topics.STAGE, mrg_pb2.StageEvent(stage="capture"), 0)
-            try:
-                os.kill(os.getpid(), signal.SIGINT)
-                for _ in range(1000):
-                    pass
-            except KeyboardInterrupt:
-                raise TypeError("incompatible function arguments") from None
+            swallow_a_ctrl_c()
     assert EpisodeReader(path).result["status"] == "interrupted"
 
 

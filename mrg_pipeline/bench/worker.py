@@ -5,7 +5,9 @@ Ray task. It returns a small dict (picklable, and plain for Ray):
 ``{"status": "finished" | "failed", "outcome": ..., "error": ..., "wall_s": ...}``. A failed run
 (an exception inside the episode) leaves the episode file closed with ``result.status =
 failed``, as :func:`~mrg_pipeline.episode.run_episode` does; a worker that dies leaves
-whatever the writer had on disk (``NAME.mcap.partial``).
+whatever the writer had on disk (``NAME.mcap.partial``). A Ctrl-C (the bench stopping its
+workers) is raised as ``KeyboardInterrupt`` and the file says ``interrupted``, also when a C
+extension reported it as another exception (:func:`mrg_pipeline.interrupts.raised`).
 
 Test-only fault hook
 --------------------
@@ -26,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mrg_pipeline import interrupts
 from mrg_pipeline.bench.jobs import Job
 
 FAULT_ENV = "MRG_BENCH_TEST_FAULT"
@@ -63,19 +66,20 @@ def run_job(job: Job, attempt: int) -> dict[str, Any]:
                 time.sleep(3600)
 
     try:
-        if job.parent:
-            from mrg_pipeline.bench.restage import rerun_episode
+        with interrupts.raised():  # the bench's SIGINT at close: the file says interrupted, not failed
+            if job.parent:
+                from mrg_pipeline.bench.restage import rerun_episode
 
-            result = rerun_episode(Path(job.parent), job.from_stage, Path(job.out), method=job.method,
-                                   variant=job.variant, checkpoint=job.checkpoint, progress=progress,
-                                   point_choice=job.point_choice)
-        else:
-            from mrg_pipeline.episode import run_episode
+                result = rerun_episode(Path(job.parent), job.from_stage, Path(job.out), method=job.method,
+                                       variant=job.variant, checkpoint=job.checkpoint, progress=progress,
+                                       point_choice=job.point_choice)
+            else:
+                from mrg_pipeline.episode import run_episode
 
-            assert job.scene is not None
-            result = run_episode(job.scene, job.method, Path(job.out), progress=progress,
-                                 variant=job.variant, checkpoint=job.checkpoint,
-                                 point_choice=job.point_choice or "centroid")
+                assert job.scene is not None
+                result = run_episode(job.scene, job.method, Path(job.out), progress=progress,
+                                     variant=job.variant, checkpoint=job.checkpoint,
+                                     point_choice=job.point_choice or "centroid")
     except Exception as err:  # the episode's own failure: reported, and retried by the runner
         first = str(err).splitlines()[0] if str(err) else ""
         return {"status": "failed", "outcome": "", "error": f"{type(err).__name__}: {first}",

@@ -161,15 +161,11 @@ def _from_episode(args: argparse.Namespace) -> int:
 def _interruptible(out: Path, run: Callable[[], T]) -> T:
     """``run()``, with Ctrl-C ending the process as :func:`_interrupted` (also when a C
     extension reported the interrupt as another exception, :mod:`mrg_pipeline.interrupts`)."""
-    with interrupts.recorded():
-        try:
+    try:
+        with interrupts.raised():
             return run()
-        except KeyboardInterrupt:
-            _interrupted(out)
-        except Exception:
-            if interrupts.received():
-                _interrupted(out)
-            raise
+    except KeyboardInterrupt:
+        _interrupted(out)
 
 
 def _interrupted(out: Path) -> NoReturn:
