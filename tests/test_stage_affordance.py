@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.stages.affordance import (EFFECT_KEEP_FRACTION, AffordanceError, PartMask, affordance_points,
-                                            depth_connected, region_point)
+from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, HEAD_TABLE_FRACTION, AffordanceError,
+                                            PartMask, affordance_points, depth_connected, region_point)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -259,3 +260,108 @@ def test_a_handles_axis_is_taken_outside_the_held_containers_body():
     pts = affordance_points(Relation.POUR, PartMask(Box(20, 20, 139, 139), pot), bowl, _down_capture(depth))
     assert pts.held_body_radius > 0
     assert abs(pts.grasp_axis[0]) > 0.99
+
+
+def _bowl_with_beads(a):
+    """A down-looking capture (2 mm a pixel) of a target bowl, a 60-px disc: its ``contain``
+    interior seen 10 mm up (the floor), its ``pour`` rim ring 50 mm up, a 12×12-px bed of beads
+    in the middle 20 mm up. Returns the depth, the GT-like mask (the beads are holes) and the box."""
+    depth = np.full((240, 400), 1.0)
+    yy, xx = np.mgrid[:60, :60]
+    r = np.hypot(yy - 30, xx - 30)
+    mask = np.zeros((60, 60), np.uint8)
+    mask[r < 26] = a["contain"]
+    mask[(r >= 26) & (r < 30)] = a["pour"]
+    box = Box(300, 100, 359, 159)
+    crop = depth[100:160, 300:360]
+    crop[r < 26] = 0.99
+    crop[(r >= 26) & (r < 30)] = 0.95
+    crop[24:36, 24:36] = 0.98  # the beads
+    mask[24:36, 24:36] = 0
+    return depth, mask, box, r
+
+
+def test_contents_are_one_patch_not_a_learned_masks_stray_rim_pixels():
+    # GT-like: the bed of beads is one 144-px hole over the bowl's floor: the contents, 20 mm up
+    a, _, tool, _ = _tool_scene()
+    depth, gt, box, r = _bowl_with_beads(a)
+    sub = PartMask(Box(20, 20, 139, 59), tool)
+    ref = affordance_points(Relation.SCOOP, sub, PartMask(box, gt), _down_capture(depth))
+    assert ref.contents_point is not None and ref.contents_point[2] == pytest.approx(0.02, abs=1e-6)
+    # a learned mask labels the beads "contain" and leaves 36 single pixels unlabelled just
+    # inside the rim, on the wall 40 mm up: 36 ≥ CONTENTS_MIN_PIXELS, but no patch is a body,
+    # so none is seen (their centroid would put the bed's surface 40 mm up)
+    learned = gt.copy()
+    learned[24:36, 24:36] = a["contain"]
+    ring = np.argwhere((r >= 23) & (r < 25.5))
+    strays = ring[::max(1, len(ring) // 36)][:36]
+    crop = depth[100:160, 300:360]
+    for y, x in strays:
+        learned[y, x] = 0
+        crop[y, x] = 0.96
+    seen = np.zeros_like(learned, bool)
+    seen[strays[:, 0], strays[:, 1]] = True
+    assert cv2.connectedComponentsWithStats(seen.astype(np.uint8), connectivity=8)[2][1:, 4].max() < CONTENTS_MIN_PIXELS
+    assert len(strays) >= CONTENTS_MIN_PIXELS
+    got = affordance_points(Relation.SCOOP, sub, PartMask(box, learned), _down_capture(depth))
+    assert got.contents_point is None
+    # one patch of CONTENTS_MIN_PIXELS hole pixels beside those strays is seen, and the
+    # centroid is of all of them (as before: a GT bed with crumbs beside it keeps its point)
+    learned[28:33, 28:32] = 0  # 20 px
+    crop[28:33, 28:32] = 0.98
+    both = affordance_points(Relation.SCOOP, sub, PartMask(box, learned), _down_capture(depth))
+    assert both.contents_point is not None
+    assert 0.02 < both.contents_point[2] < 0.04
+
+
+def test_a_learned_scoop_heads_spill_onto_the_table_is_left_out():
+    # a spoon lying on the table (2 mm a pixel): handle and 12×30-px head seen 3 mm up; a
+    # learned mask's "scoop" label spills 2 px past the head all round, onto the table (z = 0)
+    a, depth, tool, bowl = _tool_scene()
+    depth[20 + 14:20 + 26, 20 + 2:20 + 90] = 0.997
+    ref = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 59), tool.copy()), bowl, _down_capture(depth))
+    spill = tool.copy()
+    spill[12:28, 60:92][spill[12:28, 60:92] == 0] = a["scoop"]
+    got = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 59), spill), bowl, _down_capture(depth))
+    assert ref.functional_half_width == pytest.approx(0.011, abs=0.0005)  # 11 px × 2 mm / 2
+    for f in ("functional_half_width", "functional_half_length", "functional_tip"):
+        assert getattr(got, f) == pytest.approx(getattr(ref, f), abs=1e-9), f
+    assert got.functional_offset == pytest.approx(ref.functional_offset, abs=1e-9)
+    # a flat head whose tips touch the table (a fork's: 2 of its 360 points, under
+    # HEAD_TABLE_FRACTION, seen at the table's height) keeps them: its tip is still its end
+    depth[20 + 19:20 + 21, 20 + 89] = 1.0
+    tips = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 59), tool.copy()), bowl, _down_capture(depth))
+    assert 2 / 360 < HEAD_TABLE_FRACTION
+    assert tips.functional_tip == pytest.approx(ref.functional_tip, abs=2e-4)
+    assert tips.functional_offset[2] < ref.functional_offset[2]  # the low tips counted in the centroid
+
+
+def test_a_learned_label_spilt_past_a_scoop_targets_rim_leaves_its_opening():
+    # a bowl right under the camera (1.9–2 mm a pixel): floor (contain) 10 mm up inside 24 px,
+    # its wall 30 mm up to 26 px, rim (pour) 50 mm up out to 30 px; a learned mask also labels
+    # a band of its near outer wall, 40 mm up and out to 38 px, "contain": the region's extent
+    # grows, the rim's circle does not
+    a, _, tool, _ = _tool_scene()
+    depth = np.full((240, 400), 1.0)
+    yy, xx = np.mgrid[:80, :80]
+    r = np.hypot(yy - 40, xx - 40)
+    bowl = np.zeros((80, 80), np.uint8)
+    bowl[r < 26] = a["contain"]
+    bowl[(r >= 26) & (r < 30)] = a["pour"]
+    crop = depth[80:160, 160:240]  # the crop's centre (40, 40) is the image's (200, 120)
+    crop[r < 24] = 0.99
+    crop[(r >= 24) & (r < 26)] = 0.97
+    crop[(r >= 26) & (r < 30)] = 0.95
+    box = Box(160, 80, 239, 159)
+    sub = PartMask(Box(20, 20, 139, 59), tool)
+    ref = affordance_points(Relation.SCOOP, sub, PartMask(box, bowl.copy()), _down_capture(depth))
+    assert ref.target_radius == pytest.approx(0.056, abs=0.0015)  # the extent: ~59 px × 1.9 mm / 2
+    wall = (r >= 30) & (r < 38) & (yy > 52)
+    bowl[wall] = a["contain"]
+    crop[wall] = 0.96
+    got = affordance_points(Relation.SCOOP, sub, PartMask(box, bowl), _down_capture(depth))
+    assert got.target_radius == pytest.approx(0.053, abs=0.0015)  # the rim's circle (26–30 px at 1.9 mm)
+    assert np.hypot(got.effect_point[0] - ref.effect_point[0], got.effect_point[1] - ref.effect_point[1]) < 0.001
+    # other relations keep the region's extent
+    pour = affordance_points(Relation.POUR, sub, PartMask(box, bowl), _down_capture(depth))
+    assert pour.target_radius > ref.target_radius + 0.005

@@ -60,11 +60,18 @@ points, in the image and in the world, using only the recorded depth and camera 
 * **Observed geometry** for the motion primitives: each object's top height above the table
   (99th percentile of its points' z); the target's floor (5th percentile of its effect
   region's z: a container's visible inner bottom); the target's radius (half the horizontal extent of its
-  effect region); the offset from the grasp point to the functional part's centroid and that
+  effect region; for scoop, where a learned label spilt past the rim onto the outer wall, the
+  rim's circle, :func:`spilt_past_rim`, which also gives the effect point's x, y); the offset from the grasp point to the functional part's centroid and that
   part's half width across the grasp axis (for cut, of the blade's points at least
   :data:`BLADE_TABLE_BAND` above the table: a knife's blade lying flat is seen 2–3.5 mm up, and
   a learned mask's spill past its edge, on the table, widened it by 3–5 mm on paper.yaml's
-  failing arnet cuts, putting the edge the press aims that much off); the held object's footprint centre (its points'
+  failing arnet cuts, putting the edge the press aims that much off; for scoop, of the head's
+  points at least that high where more than :data:`HEAD_TABLE_FRACTION` of them lie lower: a
+  learned mask's ``scoop`` label spills past the head's silhouette onto the table (on paper.yaml's
+  arnet scoops 7–36 % of the head's points lie under 1 mm, of the GT heads' at most 3.9 %, a
+  flat head's tips touching the table), which put paper-seen-09's fork's tip 4 mm beyond its
+  tines and widened it 2 mm (0 beads; 28 with the spill left out); no GT head on paper.yaml
+  moves); the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
@@ -76,8 +83,12 @@ points, in the image and in the world, using only the recorded depth and camera 
   region is (with learned masks their radii were 5-7 cm too large; on GT masks nothing moves).
 * **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
   that are not the target's (its mask's holes: what lies in it) whose depth lifts to a point
-  over its opening, above its floor and below its rim; their centroid. Beads settle to one
-  side of a bowl (not yet used by the scoop primitive, which still dips at the opening's centre).
+  over its opening, above its floor and below its rim; their centroid, where one 8-connected
+  patch of them is a body (:data:`CONTENTS_MIN_PIXELS`): a learned mask that labels the beads
+  as the container leaves only stray pixels along its rim unlabelled, whose centroid put the
+  bed's surface at the rim (paper-seen-13, -inter-01: the dip went 30 mm under that, 35 mm over
+  the beads); then none is seen, as in a deep pot. Beads settle to one side of a bowl (the scoop
+  primitive takes the contents' height for the bed's surface).
 """
 
 from __future__ import annotations
@@ -390,17 +401,33 @@ CONTENTS_MIN_PIXELS = 20
 def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: float, rim: float,
                    capture: Capture) -> tuple[float, float, float] | None:
     """Centroid of the target's contents: pixels of its crop outside its mask whose depth lifts
-    to within ``radius`` of ``centre`` (horizontally), above ``floor`` + 1 mm and below ``rim``."""
+    to within ``radius`` of ``centre`` (horizontally), above ``floor`` + 1 mm and below ``rim``;
+    seen only where one 8-connected patch of them has :data:`CONTENTS_MIN_PIXELS` pixels or
+    more (the centroid is then of all of them). Contents are a body (a bed of beads, seen as one
+    patch); a learned mask that labels the beads as the container (``contain``, ``pour``) leaves
+    out of it only stray pixels along its rim, in patches of a few pixels (5 of paper.yaml's 7
+    recognised arnet scoops: 10–54 such pixels, in patches of at most 12, mostly at 0.8–1.0 of
+    the opening's radius, near the rim's height; paper-inter-13's left a 76-pixel patch of
+    beads unlabelled, which is seen), whose centroid put the bed's surface at the rim: paper-seen-13's at
+    75.6 mm in an 82 mm pot and paper-inter-01's at 60.8 mm under a 62 mm rim, and the scoop
+    dipped 30 mm under that, 35 mm over the beads. Each GT mask's contents on paper.yaml's
+    scoops are one patch of 1149–4387 pixels (with patches of ≤ 22 beside it), so no GT
+    contents point moves."""
     holes = target.labels == 0
     if not holes.any() or radius <= 0:
         return None
     v, u = np.nonzero(holes)
-    pts, _ = lift_pixels(u + target.box.x0, v + target.box.y0, capture)
+    pts, ok = lift_pixels(u + target.box.x0, v + target.box.y0, capture)
     if len(pts) == 0:
         return None
     r = np.linalg.norm(pts[:, :2] - centre[:2], axis=1)
     sel = (r < radius) & (pts[:, 2] > floor + 0.001) & (pts[:, 2] < rim)
     if int(sel.sum()) < CONTENTS_MIN_PIXELS:
+        return None
+    seen = np.zeros(target.labels.shape, np.uint8)
+    seen[v[ok][sel], u[ok][sel]] = 1
+    n, blob = cv2.connectedComponents(seen, connectivity=8)
+    if int(np.bincount(blob[seen > 0]).max()) < CONTENTS_MIN_PIXELS:
         return None
     return tuple(float(x) for x in pts[sel].mean(axis=0))
 
@@ -434,9 +461,31 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
 #: A blade lying on the table is seen 2–3.5 mm up (its thickness): its ``cut`` points lower than
 #: this (m) are the table's, where a learned mask spills past the blade's edge.
 BLADE_TABLE_BAND = 0.001
+#: Scoop: a tool head's points lower than :data:`BLADE_TABLE_BAND` are the table's, where a
+#: learned mask spills past the head's silhouette, when more than this fraction of them lie that
+#: low (:func:`affordance_points`).
+HEAD_TABLE_FRACTION = 0.05
 #: Scoop: the target's points up to this far (m) beyond its opening's radius (its wall) give its
 #: rim (``AffordancePoints.target_rim_z``).
 RIM_BAND = 0.01
+
+
+def spilt_past_rim(target: PartMask, e_pts: np.ndarray, top: float, capture: Capture) -> tuple[np.ndarray, float] | None:
+    """A scoop target's opening where a learned mask's ``contain``/``pour`` label has spilt past
+    its rim onto the outer wall: the circle fitted to its ``pour`` points near its top
+    (:func:`opening_circle`) when any of its effect region's points ``e_pts`` lie more than
+    :data:`SPOUT_MARGIN` beyond that circle, else ``None`` (the region's extent stands).
+    The visible interior lies inside the rim's circle, so such points are the outer wall's:
+    paper-seen-13's learned mask labelled 138 points of the pot's near outer wall (66–73 mm up,
+    under its 82 mm rim, up to 20 mm beyond the circle), which stretched the opening's radius
+    from 52 to 60 mm and moved its centre 8 mm toward the camera. No GT effect region of
+    paper.yaml's scoops reaches more than 3.2 mm beyond its rim's circle, so none moves (a pan's
+    or wok's rim, whose top band holds its handle, fits no circle and keeps its extent)."""
+    rim = _points(target, depth_connected(target, target.labels == AFFORDANCES.index("pour"), capture), capture)
+    circle = opening_circle(rim, top) if len(rim) else None
+    if circle is None or not np.any(np.linalg.norm(e_pts[:, :2] - circle[0], axis=1) > circle[1] + SPOUT_MARGIN):
+        return None
+    return circle
 
 
 def _largest_blob(region: np.ndarray) -> np.ndarray:
@@ -487,6 +536,9 @@ def affordance_points(
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
+    if (relation is Relation.SCOOP and len(f_pts) and (f_pts[:, 2] < BLADE_TABLE_BAND).mean() > HEAD_TABLE_FRACTION
+            and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3):
+        f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # a learned head's spill onto the table (docstring)
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _points(grasped, depth_connected(grasped, grasped.labels == AFFORDANCES.index("pour"), capture), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
@@ -534,8 +586,12 @@ def affordance_points(
         raise AffordanceError("no depth reading under the target's effect region")
     top = float(np.percentile(t_pts[:, 2], 99))
     effect_pt = np.array([*(e_pts[:, :2].min(axis=0) + e_pts[:, :2].max(axis=0)) / 2, top])
-    effect_px = project(effect_pt, capture)
     radius = float(np.max(np.ptp(e_pts[:, :2], axis=0)) / 2)
+    if relation is Relation.SCOOP:  # a learned contain/pour label spilt past the rim: the rim's circle
+        opening = spilt_past_rim(target, e_pts, top, capture)
+        if opening is not None:
+            effect_pt, radius = np.array([*opening[0], top]), opening[1]
+    effect_px = project(effect_pt, capture)
     floor_z = float(np.percentile(e_pts[:, 2], 5))
     contents = contents_point(target, effect_pt, radius, floor_z, top, capture)
     rim_z = None
