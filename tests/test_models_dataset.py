@@ -139,3 +139,42 @@ def _train_and_resume(dataset, tmp_path):
     with pytest.raises(MrgError) as e:
         train(out, b, "base", cfg, progress=False, device=torch.device("cpu"))
     assert "another training run" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_scoopable_containers_get_beds_from_their_own_stream():
+    """``--bed-fraction``: a bed of 1–3 layers goes to a scoopable container that drew no beads;
+    the plate (not scoopable) never gets one; the image's main random stream is drawn the same
+    as without beds."""
+    import mrg_pipeline.models.dataset_gen as gen
+    from mrg_pipeline.scene.instantiate import instantiate
+    from mrg_pipeline.scene.spec import parse_scene
+    from mrg_pipeline.sim.contents import layers_count
+
+    data = {"name": "beds", "split": "seen", "seed": 3, "objects": [{"category": "bowl"}, {"category": "plate"}],
+            "task": {"relation": "auto", "allowed": ["wipe", "dump", "pour", "contain", "scoop", "cut"]}}
+    scene = instantiate(parse_scene(data, source="test"))
+    bowl = scene.objects[0].model
+    beds = {layers_count(bowl, n) for n in (1, 2, 3)}
+    for fraction in (0.0, 1.0):
+        for seed in range(8):
+            rng, bed_rng = np.random.default_rng(seed), np.random.default_rng([seed, 1])
+            out = gen._add_contents(rng, bed_rng, data, scene, fraction)
+            twin = np.random.default_rng(seed)
+            for low, high in ((8, 30), (6, 16)):  # version 2's draws: bowl (beads), plate (crumbs)
+                twin.random()
+                twin.integers(low, high)
+            assert rng.random() == twin.random()
+            bowl_beads = out["objects"][0].get("contents", {}).get("beads", 0)
+            assert "beads" not in out["objects"][1].get("contents", {})
+            if fraction == 1.0:
+                assert bowl_beads in beds or 8 <= bowl_beads < 30
+            else:
+                assert bowl_beads == 0 or 8 <= bowl_beads < 30
+
+
+def test_a_folder_of_another_bed_fraction_is_refused(dataset):
+    from mrg_pipeline.errors import MrgError
+
+    out, _ = dataset
+    with pytest.raises(MrgError, match="bed-fraction"):
+        generate(out, "train", 3, seed=5, progress=False, bed_fraction=0.5)

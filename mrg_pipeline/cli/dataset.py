@@ -25,6 +25,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="train/test: seen categories and ranges; intra: held-out ranges; inter: novel categories")
     p.add_argument("--images", type=int, required=True, help="number of images (SMRD: 988 train, 183 test)")
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    p.add_argument("--bed-fraction", type=float, default=0.0, metavar="F",
+                   help="fraction of the empty bowls, pots, pans and woks that hold a bed of 1-3 layers of beads, "
+                   "as the suite's scoop targets do (default 0: a few beads at most)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -34,7 +37,8 @@ def _body(argv: Sequence[str] | None) -> int:
     from mrg_pipeline.models.dataset_gen import generate
 
     t0 = time.perf_counter()
-    index = generate(args.out, args.split, args.images, args.seed, progress=not args.quiet)
+    index = generate(args.out, args.split, args.images, args.seed, progress=not args.quiet,
+                     bed_fraction=args.bed_fraction)
     summary = {k: index[k] for k in ("split", "count", "relationships", "objects", "relations_per_class", "data_hash")}
     summary["rendered_now"] = index["rendered_now"]
     summary["seconds_per_rendered_image"] = round(index["seconds_per_rendered_image"], 3)

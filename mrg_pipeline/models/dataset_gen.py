@@ -10,7 +10,12 @@ annotation names the same generator), and train and test never share a scene:
 * **objects**: 3–7 distinct categories of the split's library split (``train``/``test`` →
   ``seen``, ``intra`` → held-out ranges of the same categories, ``inter`` → the novel tools and
   novel foods), with random instance parameters (when they do not all fit on the table, the
-  last one is dropped, down to 3); containers get beads (24 %) and plates crumbs (15 %) sometimes; random table
+  last one is dropped, down to 3); containers get a few beads (24 %) and plates crumbs (15 %)
+  sometimes; with ``--bed-fraction F`` (default 0), that fraction of the containers a task can
+  scoop from (bowl, pot, pan, wok) that got no beads hold a bed of 1 to ``SCOOP_LAYERS`` layers
+  of beads, as the scoop targets of ``episodes/suites/paper.yaml`` and kitchen-demo do (drawn
+  from their own stream, ``default_rng([S, split_id, i, 1])``, so every other draw of the image
+  is the same as with F = 0, and F is recorded in the annotation's ``generator``); random table
   placement and yaw (``scene.instantiate``). A draw is kept when it places and its GT MRG among
   the *visible* objects has at least one relationship (otherwise the next draw is tried);
 * **camera**: the nominal eye-to-hand pose jittered by up to ±4 cm per axis and ±4°;
@@ -32,7 +37,7 @@ Format of ``DIR`` (schema ``mrg-dataset/1``)::
 An annotation::
 
     {"schema": "mrg-dataset/1", "id": "000012", "split": "train", "library_split": "seen",
-     "generator": {"seed": S, "split_id": 0, "index": 12, "version": GENERATOR_VERSION},
+     "generator": {"seed": S, "split_id": 0, "index": 12, "version": GENERATOR_VERSION},  # + "bed_fraction" when set
      "width": 640, "height": 480, "intrinsics": {"fx", "fy", "cx", "cy"},
      "camera_pose": {"p": [x, y, z], "q": [w, x, y, z]},       # world ← camera (OpenCV frame)
      "lighting": {"ambient": [r, g, b], "light_scale": [a, b]},
@@ -76,6 +81,14 @@ _KEEP_ALIVE: list = []  # the last World: freeing every SAPIEN scene makes the n
 ALL_RELATIONS = ["scoop", "pour", "cut", "contain", "wipe", "dump"]
 
 
+def generator_record(seed: int, split: str, index: int, bed_fraction: float = 0.0) -> dict[str, Any]:
+    """What an image was drawn from (its annotation's ``generator``); ``bed_fraction`` only when set."""
+    rec: dict[str, Any] = {"seed": seed, "split_id": SPLIT_IDS[split], "index": index, "version": GENERATOR_VERSION}
+    if bed_fraction:
+        rec["bed_fraction"] = float(bed_fraction)
+    return rec
+
+
 def image_id(index: int) -> str:
     return f"{index:06d}"
 
@@ -114,9 +127,15 @@ def _instantiate_fitting(data: dict[str, Any]):
             return None
 
 
-def _add_contents(rng: np.random.Generator, data: dict[str, Any], scene) -> dict[str, Any]:
-    """Beads in some containers, crumbs on some plates (a copy of ``data``)."""
-    from mrg_pipeline.sim.contents import BEAD, CRUMB, particle_layout
+def _add_contents(rng: np.random.Generator, bed_rng: np.random.Generator, data: dict[str, Any], scene,
+                  bed_fraction: float = 0.0) -> dict[str, Any]:
+    """Beads in some containers, crumbs on some plates, and beds in ``bed_fraction`` of the
+    scoopable containers left empty (a copy of ``data``). ``bed_rng`` draws only the beds, so
+    ``rng`` is drawn the same whatever ``bed_fraction`` is."""
+    from mrg_pipeline.scene.paper_suite import SCOOP_LAYERS
+    from mrg_pipeline.scene.relations import category_relations
+    from mrg_pipeline.sim.contents import BEAD, CRUMB, layers_count, particle_layout
+    from mrg_pipeline.types import Relation
 
     out = json.loads(json.dumps(data))
     for o, spec_o in zip(scene.objects, out["objects"]):
@@ -125,12 +144,15 @@ def _add_contents(rng: np.random.Generator, data: dict[str, Any], scene) -> dict
         u = rng.random()
         particle, key, count, p = (CRUMB, "crumbs", int(rng.integers(6, 16)), 0.15) if o.category == "plate" else (
             BEAD, "beads", int(rng.integers(8, 30)), 0.24)
-        if u < p:
-            try:
-                particle_layout(o.model, count, particle)
-            except MrgError:
+        if u >= p:
+            if Relation.SCOOP not in category_relations(o.category, o.kind).roles or bed_rng.random() >= bed_fraction:
                 continue
-            spec_o["contents"] = {key: count}
+            particle, key, count = BEAD, "beads", layers_count(o.model, int(bed_rng.integers(1, SCOOP_LAYERS + 1)))
+        try:
+            particle_layout(o.model, count, particle)
+        except MrgError:
+            continue
+        spec_o["contents"] = {key: count}
     return out
 
 
@@ -173,8 +195,8 @@ class Rendered:
     parts: np.ndarray
 
 
-def render_image(split: str, index: int, seed: int = 0) -> Rendered:
-    """Render image ``index`` of ``split`` (deterministic in ``(seed, split, index)``)."""
+def render_image(split: str, index: int, seed: int = 0, bed_fraction: float = 0.0) -> Rendered:
+    """Render image ``index`` of ``split`` (deterministic in ``(seed, split, index, bed_fraction)``)."""
     from mrg_pipeline.scene.instantiate import instantiate
     from mrg_pipeline.scene.relations import RULES_VERSION, category_relations
     from mrg_pipeline.scene.spec import parse_scene
@@ -185,13 +207,14 @@ def render_image(split: str, index: int, seed: int = 0) -> Rendered:
     if split not in SPLIT_IDS:
         raise MrgError(f"unknown dataset split {split!r} (known: {', '.join(SPLIT_IDS)})")
     rng = np.random.default_rng([seed, SPLIT_IDS[split], index])
+    bed_rng = np.random.default_rng([seed, SPLIT_IDS[split], index, 1])
     iid = image_id(index)
     for _ in range(MAX_DRAWS):
         fitted = _instantiate_fitting(_draw_spec(rng, split, f"{split}-{iid}"))
         if fitted is None:
             continue
         data, scene = fitted
-        data = _add_contents(rng, data, scene)
+        data = _add_contents(rng, bed_rng, data, scene, bed_fraction)
         try:
             scene = instantiate(parse_scene(data, source="dataset"))
         except MrgError:
@@ -224,7 +247,7 @@ def render_image(split: str, index: int, seed: int = 0) -> Rendered:
         k = cap.intrinsics
         ann = {
             "schema": SCHEMA, "id": iid, "split": split, "library_split": LIBRARY_SPLIT[split],
-            "generator": {"seed": seed, "split_id": SPLIT_IDS[split], "index": index, "version": GENERATOR_VERSION},
+            "generator": generator_record(seed, split, index, bed_fraction),
             "width": k.width, "height": k.height,
             "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy},
             "camera_pose": {"p": list(cap.camera_pose.p), "q": list(cap.camera_pose.q)},
@@ -259,7 +282,7 @@ def write_image(out: Path, r: Rendered) -> dict[str, Any]:
     return ann
 
 
-def _existing(out: Path, split: str, index: int, seed: int) -> dict[str, Any] | None:
+def _existing(out: Path, split: str, index: int, seed: int, bed_fraction: float = 0.0) -> dict[str, Any] | None:
     path = out / "annotations" / f"{image_id(index)}.json"
     if not path.exists():
         return None
@@ -267,7 +290,7 @@ def _existing(out: Path, split: str, index: int, seed: int) -> dict[str, Any] | 
         ann = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    want = {"seed": seed, "split_id": SPLIT_IDS[split], "index": index, "version": GENERATOR_VERSION}
+    want = generator_record(seed, split, index, bed_fraction)
     if ann.get("schema") != SCHEMA or ann.get("generator") != want:
         return None
     if not all((out / f).exists() for f in ann["files"].values()):
@@ -283,7 +306,8 @@ def data_hash(annotations: list[dict[str, Any]]) -> str:
     return h.hexdigest()
 
 
-def write_index(out: Path, split: str, seed: int, annotations: list[dict[str, Any]]) -> dict[str, Any]:
+def write_index(out: Path, split: str, seed: int, annotations: list[dict[str, Any]],
+                bed_fraction: float = 0.0) -> dict[str, Any]:
     per_class = {r: 0 for r in ALL_RELATIONS}
     for a in annotations:
         for t in a["relations"]:
@@ -295,11 +319,14 @@ def write_index(out: Path, split: str, seed: int, annotations: list[dict[str, An
         "objects": sum(sum(o["visible"] for o in a["objects"]) for a in annotations),
         "data_hash": data_hash(annotations),
     }
+    if bed_fraction:
+        index["bed_fraction"] = float(bed_fraction)
     (out / "index.json").write_text(json.dumps(index, indent=1))
     return index
 
 
-def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool = True) -> dict[str, Any]:
+def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool = True,
+             bed_fraction: float = 0.0) -> dict[str, Any]:
     """Render (or resume rendering) images ``0 … images−1`` of ``split`` into ``out``; returns the index."""
     from tqdm import tqdm
 
@@ -307,6 +334,8 @@ def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool =
         raise MrgError(f"unknown dataset split {split!r} (known: {', '.join(SPLIT_IDS)})")
     if images < 1:
         raise MrgError(f"--images must be at least 1, got {images}")
+    if not 0.0 <= bed_fraction <= 1.0:
+        raise MrgError(f"--bed-fraction must be in [0, 1], got {bed_fraction}")
     out = Path(out)
     idx_path = out / "index.json"
     if idx_path.exists():
@@ -317,19 +346,22 @@ def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool =
         if old.get("split") not in (None, split) or old.get("seed") not in (None, seed):
             raise MrgError(f"{out} holds the {old.get('split')} split with seed {old.get('seed')}; "
                            f"use another --out for {split} with seed {seed}")
+        if old and float(old.get("bed_fraction", 0.0)) != float(bed_fraction):
+            raise MrgError(f"{out} was rendered with --bed-fraction {old.get('bed_fraction', 0.0)}; "
+                           f"use another --out for --bed-fraction {bed_fraction}")
     out.mkdir(parents=True, exist_ok=True)
     anns: list[dict[str, Any]] = []
     rendered_s: list[float] = []
     bar = tqdm(range(images), desc=f"mrg-dataset {split}", unit="img", disable=not progress)
     for i in bar:
-        ann = _existing(out, split, i, seed)
+        ann = _existing(out, split, i, seed, bed_fraction)
         if ann is None:
             t0 = time.perf_counter()
-            ann = write_image(out, render_image(split, i, seed))
+            ann = write_image(out, render_image(split, i, seed, bed_fraction))
             rendered_s.append(time.perf_counter() - t0)
             bar.set_postfix(s_per_img=f"{np.mean(rendered_s):.2f}", rels=len(ann["relations"]))
         anns.append(ann)
-    index = write_index(out, split, seed, anns)
+    index = write_index(out, split, seed, anns, bed_fraction)
     index["rendered_now"] = len(rendered_s)
     index["seconds_per_rendered_image"] = float(np.mean(rendered_s)) if rendered_s else 0.0
     return index
