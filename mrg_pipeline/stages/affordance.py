@@ -65,13 +65,11 @@ points, in the image and in the world, using only the recorded depth and camera 
   part's half width across the grasp axis (for cut, of the blade's points at least
   :data:`BLADE_TABLE_BAND` above the table: a knife's blade lying flat is seen 2–3.5 mm up, and
   a learned mask's spill past its edge, on the table, widened it by 3–5 mm on paper.yaml's
-  failing arnet cuts, putting the edge the press aims that much off; for scoop, of the head's
-  points at least that high where more than :data:`HEAD_TABLE_FRACTION` of them lie lower: a
-  learned mask's ``scoop`` label spills past the head's silhouette onto the table (on paper.yaml's
-  arnet scoops 7–36 % of the head's points lie under 1 mm, of the GT heads' at most 3.9 %, a
-  flat head's tips touching the table), which put paper-seen-09's fork's tip 4 mm beyond its
-  tines and widened it 2 mm (0 beads; 28 with the spill left out); no GT head on paper.yaml
-  moves); the held object's footprint centre (its points'
+  failing arnet cuts, putting the edge the press aims that much off; a scoop head's points are
+  all kept: leaving out those under 1 mm, where a learned ``scoop`` label spills onto the table,
+  took paper-seen-09's fork to success but narrowed kitchen-demo's learned spoon head from 12.3
+  to 11.2 mm in half width, against its GT head's 15.7, and its scoop then hooked the bowl);
+  the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
   horizontal extent, for held containers; a teapot's opening circle fitted apart from its spout,
@@ -461,10 +459,6 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
 #: A blade lying on the table is seen 2–3.5 mm up (its thickness): its ``cut`` points lower than
 #: this (m) are the table's, where a learned mask spills past the blade's edge.
 BLADE_TABLE_BAND = 0.001
-#: Scoop: a tool head's points lower than :data:`BLADE_TABLE_BAND` are the table's, where a
-#: learned mask spills past the head's silhouette, when more than this fraction of them lie that
-#: low (:func:`affordance_points`).
-HEAD_TABLE_FRACTION = 0.05
 #: Scoop: the target's points up to this far (m) beyond its opening's radius (its wall) give its
 #: rim (``AffordancePoints.target_rim_z``).
 RIM_BAND = 0.01
@@ -536,9 +530,6 @@ def affordance_points(
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
-    if (relation is Relation.SCOOP and len(f_pts) and (f_pts[:, 2] < BLADE_TABLE_BAND).mean() > HEAD_TABLE_FRACTION
-            and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3):
-        f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # a learned head's spill onto the table (docstring)
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _points(grasped, depth_connected(grasped, grasped.labels == AFFORDANCES.index("pour"), capture), capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
