@@ -424,7 +424,7 @@ def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: f
         return None
     seen = np.zeros(target.labels.shape, np.uint8)
     seen[v[ok][sel], u[ok][sel]] = 1
-    n, blob = cv2.connectedComponents(seen, connectivity=8)
+    _, blob = cv2.connectedComponents(seen, connectivity=8)
     if int(np.bincount(blob[seen > 0]).max()) < CONTENTS_MIN_PIXELS:
         return None
     return tuple(float(x) for x in pts[sel].mean(axis=0))
@@ -464,6 +464,11 @@ BLADE_TABLE_BAND = 0.001
 RIM_BAND = 0.01
 
 
+def _rim_points(mask: PartMask, capture: Capture) -> np.ndarray:
+    """The 3-D points of a mask's ``pour`` (rim) region, cut at depth edges (:func:`depth_connected`)."""
+    return _points(mask, depth_connected(mask, mask.labels == AFFORDANCES.index("pour"), capture), capture)
+
+
 def spilt_past_rim(target: PartMask, e_pts: np.ndarray, top: float, capture: Capture) -> tuple[np.ndarray, float] | None:
     """A scoop target's opening where a learned mask's ``contain``/``pour`` label has spilt past
     its rim onto the outer wall: the circle fitted to its ``pour`` points near its top
@@ -475,7 +480,7 @@ def spilt_past_rim(target: PartMask, e_pts: np.ndarray, top: float, capture: Cap
     from 52 to 60 mm and moved its centre 8 mm toward the camera. No GT effect region of
     paper.yaml's scoops reaches more than 3.2 mm beyond its rim's circle, so none moves (a pan's
     or wok's rim, whose top band holds its handle, fits no circle and keeps its extent)."""
-    rim = _points(target, depth_connected(target, target.labels == AFFORDANCES.index("pour"), capture), capture)
+    rim = _rim_points(target, capture)
     circle = opening_circle(rim, top) if len(rim) else None
     if circle is None or not np.any(np.linalg.norm(e_pts[:, :2] - circle[0], axis=1) > circle[1] + SPOUT_MARGIN):
         return None
@@ -531,7 +536,7 @@ def affordance_points(
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
-    rim = _points(grasped, depth_connected(grasped, grasped.labels == AFFORDANCES.index("pour"), capture), capture)
+    rim = _rim_points(grasped, capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
     body_radius = 0.0
     if len(rim):  # a container: its footprint centre is its rim's (a mug's handle is off it)

@@ -69,13 +69,13 @@ now 12° and 7°); seen-09 still 23 (its plan changed, lift3–4 further out); s
 still loses its 19 beads in the first lift step (tipped 24° → 8° down: a flat blade keeps no
 rolling bead tipped down). A dish keeps the target's top as its rim: its plans are unchanged.
 
-Current status (2026-12-14, ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of paper.yaml,
-after the pot's wall and the sideways rung yaws, last bullets below): 8/12 (seen-01 3 beads,
-seen-09 23, seen-13 6, intra-05 28, inter-01 5, inter-05 6, inter-09 1, inter-13 1),
-kitchen-demo 5, relation-scoop 9. Failing: seen-05 (turner in a pan) and intra-13 (fork in a
-pan) 0 beads: a flat head can only leave the bed tip-down (the handle over the rim), and the
-beads roll off its tip; intra-01 0 beads (its only reachable variant, a 45° tilted grasp, clears
-no pitch, so the unchecked 58° fallback dips); intra-09 unreachable (``tip_down``, 9.4 mm).
+Current status (2026-12-14, the oracle on the 12 scoop scenes of paper.yaml, with the flat
+heads' rim above and the pot's wall and the sideways rung yaws, last bullets below): 9/12
+(seen-01 3 beads, seen-09 23, seen-13 6, intra-05 28, intra-13 12, inter-01 5, inter-05 6,
+inter-09 1, inter-13 1), kitchen-demo 5, relation-scoop 9. Failing: seen-05 (turner in a pan)
+0 beads: a flat blade leaves the bed tip-down and the beads roll off its tip; intra-01 0 beads
+(its only reachable variant, a 45° tilted grasp, clears no pitch, so the unchecked 58° fallback
+dips); intra-09 unreachable (``tip_down``, 9.4 mm).
 
 Status (measured 2026-12-14 with ``benchmarks/oracle_suite.py`` on the 12 scoop scenes of
 paper.yaml, and ``mrg-run --scene relation-scoop``): before the climb 0/12 and relation-scoop
