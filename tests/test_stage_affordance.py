@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, AffordanceError,
+from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, HEAD_TABLE_FRACTION, AffordanceError,
                                             PartMask, affordance_points, depth_connected, region_point)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
@@ -312,6 +312,35 @@ def test_contents_are_one_patch_not_a_learned_masks_stray_rim_pixels():
     both = affordance_points(Relation.SCOOP, sub, PartMask(box, learned), _down_capture(depth))
     assert both.contents_point is not None
     assert 0.02 < both.contents_point[2] < 0.04
+
+
+def test_a_learned_flat_heads_spill_onto_the_table_is_left_out_and_a_dishs_kept():
+    # a fork lying on the table (2 mm a pixel): handle and 12×30-px head seen 3 mm up; a learned
+    # mask's "scoop" label spills 2 px past the head all round, onto the table (z = 0)
+    a, depth, tool, bowl = _tool_scene()
+    depth[20 + 14:20 + 26, 20 + 2:20 + 90] = 0.997
+    box = Box(20, 20, 139, 59)
+    spill = tool.copy()
+    spill[12:28, 60:92][spill[12:28, 60:92] == 0] = a["scoop"]
+    ref = affordance_points(Relation.SCOOP, PartMask(box, tool.copy()), bowl, _down_capture(depth))
+    got = affordance_points(Relation.SCOOP, PartMask(box, spill), bowl, _down_capture(depth))
+    assert ref.functional_half_width == pytest.approx(0.011, abs=0.0005)  # 11 px × 2 mm / 2
+    for f in ("functional_half_width", "functional_half_length", "functional_tip"):
+        assert getattr(got, f) == pytest.approx(getattr(ref, f), abs=1e-9), f
+    assert got.functional_offset == pytest.approx(ref.functional_offset, abs=1e-9)
+    # a flat head whose tips touch the table (2 of its 360 points, under HEAD_TABLE_FRACTION,
+    # seen at the table's height) keeps them: its tip is still its end
+    tips_depth = depth.copy()
+    tips_depth[20 + 19:20 + 21, 20 + 89] = 1.0
+    tips = affordance_points(Relation.SCOOP, PartMask(box, tool.copy()), bowl, _down_capture(tips_depth))
+    assert 2 / 360 < HEAD_TABLE_FRACTION
+    assert tips.functional_tip == pytest.approx(ref.functional_tip, abs=2e-4)
+    assert tips.functional_offset[2] < ref.functional_offset[2]  # the low tips counted in the centroid
+    # a dish (the head seen 10 mm up: a spoon's bowl, whose outer wall comes down to the table)
+    # keeps every point, the spill included: its width is measured on all of them
+    depth[20 + 14:20 + 26, 20 + 60:20 + 90] = 0.990
+    dish = affordance_points(Relation.SCOOP, PartMask(box, spill), bowl, _down_capture(depth))
+    assert dish.functional_half_width == pytest.approx(0.015, abs=0.0005)  # 15 px × 2 mm / 2
 
 
 def test_a_learned_label_spilt_past_a_scoop_targets_rim_leaves_its_opening():

@@ -65,10 +65,15 @@ points, in the image and in the world, using only the recorded depth and camera 
   part's half width across the grasp axis (for cut, of the blade's points at least
   :data:`BLADE_TABLE_BAND` above the table: a knife's blade lying flat is seen 2–3.5 mm up, and
   a learned mask's spill past its edge, on the table, widened it by 3–5 mm on paper.yaml's
-  failing arnet cuts, putting the edge the press aims that much off; a scoop head's points are
-  all kept: leaving out those under 1 mm, where a learned ``scoop`` label spills onto the table,
-  took paper-seen-09's fork to success but narrowed kitchen-demo's learned spoon head from 12.3
-  to 11.2 mm in half width, against its GT head's 15.7, and its scoop then hooked the bowl);
+  failing arnet cuts, putting the edge the press aims that much off; for scoop, of a flat
+  head's points at least that high where more than :data:`HEAD_TABLE_FRACTION` of them lie
+  lower, :func:`flat_head_spill`: a learned ``scoop`` label spills past the head's silhouette
+  onto the table, which put paper-seen-09's fork's tip 4 mm beyond its tines and widened it
+  2 mm. A flat head (fork, turner: its points at least that high centre at most
+  :data:`FLAT_HEAD_MAX_Z` up) is ≥ 1.2 mm thick to its ground edge, so no point of it lies lower;
+  a dish's outer wall comes down to the table, so a dish keeps all its points: cut the same way,
+  kitchen-demo's learned spoon head narrowed from 12.3 to 11.2 mm in half width, against its GT
+  head's 15.7, and its scoop then hooked the bowl);
   the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
@@ -459,9 +464,26 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndar
 #: A blade lying on the table is seen 2–3.5 mm up (its thickness): its ``cut`` points lower than
 #: this (m) are the table's, where a learned mask spills past the blade's edge.
 BLADE_TABLE_BAND = 0.001
+#: Scoop: a flat head's points lower than :data:`BLADE_TABLE_BAND` are the table's when more than
+#: this fraction of them lie that low (:func:`flat_head_spill`).
+HEAD_TABLE_FRACTION = 0.05
+#: Scoop: a head whose points at least :data:`BLADE_TABLE_BAND` up centre at most this high (m) is
+#: flat (a fork's, a turner's); higher, a dish (``motion.primitives.scoop.DISH_MIN_Z``).
+FLAT_HEAD_MAX_Z = 0.006
 #: Scoop: the target's points up to this far (m) beyond its opening's radius (its wall) give its
 #: rim (``AffordancePoints.target_rim_z``).
 RIM_BAND = 0.01
+
+
+def flat_head_spill(head: np.ndarray) -> np.ndarray:
+    """A scoop head's 3-D points without the table's where a learned label spilt onto it: those
+    under :data:`BLADE_TABLE_BAND`, left out of a flat head (its points at least that high centre
+    at most :data:`FLAT_HEAD_MAX_Z` up) when more than :data:`HEAD_TABLE_FRACTION` of its points lie
+    that low and at least 3 do not; else ``head`` itself (module docstring)."""
+    up = head[:, 2] >= BLADE_TABLE_BAND if len(head) else np.zeros(0, bool)
+    if up.sum() < 3 or (~up).mean() <= HEAD_TABLE_FRACTION or head[up, 2].mean() > FLAT_HEAD_MAX_Z:
+        return head
+    return head[up]
 
 
 def _rim_points(mask: PartMask, capture: Capture) -> np.ndarray:
@@ -535,6 +557,8 @@ def affordance_points(
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
+    if relation is Relation.SCOOP:
+        f_pts = flat_head_spill(f_pts)  # the table beside a flat head (docstring)
     held_center = np.array([*(all_pts[:, :2].min(axis=0) + all_pts[:, :2].max(axis=0)) / 2, 0.0])
     rim = _rim_points(grasped, capture)
     held_opening = float(np.max(np.ptp(rim[:, :2], axis=0)) / 2) if len(rim) else 0.0
