@@ -480,7 +480,7 @@ def flat_head_spill(head: np.ndarray) -> np.ndarray:
     under :data:`BLADE_TABLE_BAND`, left out of a flat head (its points at least that high centre
     at most :data:`FLAT_HEAD_MAX_Z` up) when more than :data:`HEAD_TABLE_FRACTION` of its points lie
     that low and at least 3 do not; else ``head`` itself (module docstring)."""
-    up = head[:, 2] >= BLADE_TABLE_BAND if len(head) else np.zeros(0, bool)
+    up = head[:, 2] >= BLADE_TABLE_BAND
     if up.sum() < 3 or (~up).mean() <= HEAD_TABLE_FRACTION or head[up, 2].mean() > FLAT_HEAD_MAX_Z:
         return head
     return head[up]
