@@ -102,6 +102,7 @@ import cv2
 import numpy as np
 
 from mrg_pipeline.errors import MrgError
+from mrg_pipeline.motion.primitives.scoop import DISH_MIN_Z
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, Relation
 
 POINT_CHOICES = ("centroid", "medoid", "peak")
@@ -468,8 +469,8 @@ BLADE_TABLE_BAND = 0.001
 #: this fraction of them lie that low (:func:`flat_head_spill`).
 HEAD_TABLE_FRACTION = 0.05
 #: Scoop: a head whose points at least :data:`BLADE_TABLE_BAND` up centre at most this high (m) is
-#: flat (a fork's, a turner's); higher, a dish (``motion.primitives.scoop.DISH_MIN_Z``).
-FLAT_HEAD_MAX_Z = 0.006
+#: flat (a fork's, a turner's); higher, a dish: the scoop primitive's own threshold.
+FLAT_HEAD_MAX_Z = DISH_MIN_Z
 #: Scoop: the target's points up to this far (m) beyond its opening's radius (its wall) give its
 #: rim (``AffordancePoints.target_rim_z``).
 RIM_BAND = 0.01
