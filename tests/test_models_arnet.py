@@ -1,14 +1,15 @@
-"""AR-Net: the Context module, subgraph clustering, triplet NMS, forward passes and training steps."""
+"""AR-Net: the Context module, subgraph clustering, triplet NMS, forward passes, training steps and the part loss."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 
-from mrg_pipeline.models.arnet import (VARIANTS, ARNet, ARNetConfig, ContextModule, all_pairs, cluster_subgraphs,
-                                       triplet_nms)
-from mrg_pipeline.types import Graph, Relation
+from mrg_pipeline.models.arnet import (PART_BACKGROUND_WEIGHT, VARIANTS, ARNet, ARNetConfig, ContextModule, all_pairs,
+                                       cluster_subgraphs, triplet_nms)
+from mrg_pipeline.types import AFFORDANCES, Graph, Relation
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -220,3 +221,39 @@ def test_batchnorm_recalibration_is_the_mean_of_the_images_statistics():
         pre = [net.backbone.body[0][0]((im[None] - 0.5) / 0.25) for im in images]
     mean = torch.stack([p.mean(dim=(0, 2, 3)) for p in pre]).mean(0)
     assert torch.allclose(bn.running_mean, mean, atol=1e-5) and not net.training
+
+
+def test_part_loss_is_off_by_default_and_trains_the_backbone_when_on():
+    img, target = _synthetic()
+    paper = _tiny("att+ct")
+    assert paper.part_head is None
+    assert "parts" not in paper.forward_train(paper.preprocess(img), [target], 640, 480, torch.Generator().manual_seed(0))
+    torch.manual_seed(0)
+    net = ARNet(ARNetConfig(part_weight=2.0))
+    x = net.preprocess(img)
+    parts = torch.zeros(240, 320, dtype=torch.uint8)
+    parts[50:90, 50:110] = AFFORDANCES.index("scoop")  # the first rectangle at the input scale 0.5
+    out = net.forward_train(x, [{**target, "parts": parts}], 640, 480, torch.Generator().manual_seed(0))
+    # the loss is the weighted pixel-wise cross-entropy of the head's upsampled logits
+    feat = net.features(x)
+    logits = F.interpolate(net.part_head(feat), size=(240, 320), mode="bilinear", align_corners=False)
+    w = torch.ones(len(AFFORDANCES))
+    w[0] = PART_BACKGROUND_WEIGHT
+    assert torch.allclose(out["parts"], 2.0 * F.cross_entropy(logits, parts[None].long(), weight=w))
+    out["parts"].backward()
+    assert net.backbone.body[0][0].weight.grad.abs().sum() > 0 and net.part_head.weight.grad is not None
+    # a checkpoint config without the field is the paper's model (no head)
+    old = ARNetConfig().to_dict()
+    old.pop("part_weight")
+    assert ARNet(ARNetConfig.from_dict(old)).part_head is None
+
+
+def test_flip_mirrors_the_part_mask_with_the_boxes():
+    from mrg_pipeline.models.data import flip_horizontal
+
+    parts = torch.zeros(4, 6, dtype=torch.uint8)
+    parts[1, 0] = 3
+    image = torch.zeros(3, 4, 6)
+    _, t = flip_horizontal(image, {"boxes": torch.tensor([[0.0, 0.0, 1.0, 1.0]]), "parts": parts}, 6)
+    assert t["parts"][1, 5] == 3 and int(t["parts"].sum()) == 3
+    assert t["boxes"].tolist() == [[4.0, 0.0, 5.0, 1.0]]

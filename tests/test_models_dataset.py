@@ -1,4 +1,4 @@
-"""mrg-dataset: three rendered images of a split, their files and fields, masks vs boxes, determinism."""
+"""mrg-dataset: three rendered images of a split, their files and fields, masks vs boxes, training items, determinism."""
 
 from __future__ import annotations
 
@@ -87,6 +87,20 @@ def test_reader_gives_visible_objects_and_relations(dataset):
         assert len(g.nodes) == len(vis) and len(g.edges) == len(r.relations)
         for k, o in enumerate(vis):
             assert bool(r.attribute_valid[k]) == bool(o["attributes"])
+
+
+def test_training_items_carry_the_part_mask_at_the_input_scale(dataset):
+    from mrg_pipeline.models.data import ARNetDataset
+
+    out, _ = dataset
+    data = load_dataset(out)
+    r = data.records[0]
+    full = cv2.imread(str(out / r.annotation["files"]["part_mask"]), cv2.IMREAD_UNCHANGED)
+    image, target, _ = ARNetDataset(data.records, 0.5, parts=True)[0]
+    assert target["parts"].shape == image.shape[1:] == (r.height // 2, r.width // 2)
+    want = cv2.resize(full, (r.width // 2, r.height // 2), interpolation=cv2.INTER_NEAREST)
+    assert np.array_equal(target["parts"].numpy(), want) and set(np.unique(want)) > {0}
+    assert "parts" not in ARNetDataset(data.records, 0.5)[0][1]
 
 
 def test_deterministic_per_seed_and_resumable(dataset):

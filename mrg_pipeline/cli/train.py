@@ -6,6 +6,7 @@ knowledge graph of the training GT) on a ``mrg-dataset`` folder."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 from typing import Sequence
@@ -47,6 +48,9 @@ def _parser() -> argparse.ArgumentParser:
                    "of the training image (default 0: off)")
     p.add_argument("--input-scale", type=float, default=None, metavar="S",
                    help="arnet: the 640×480 frame is resized by S before the backbone (default: ARNetConfig's 0.5)")
+    p.add_argument("--part-weight", type=float, default=0.0, metavar="W",
+                   help="arnet: weight of an auxiliary affordance-part loss on the backbone's features (training "
+                   "only; not in the paper; default 0: off)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
     p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
@@ -74,6 +78,8 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
         raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
+    if not 0.0 <= args.part_weight <= 100.0:
+        raise MrgError(f"--part-weight must be in [0, 100], got {args.part_weight}")
     import torch
 
     from mrg_pipeline.models.train import TrainConfig, default_device, log_path, train
@@ -95,7 +101,9 @@ def _body(argv: Sequence[str] | None) -> int:
                       max_images=args.max_images, save_every=args.save_every or 200)
     from mrg_pipeline.models.arnet import ARNetConfig
 
-    mcfg = ARNetConfig() if args.input_scale is None else ARNetConfig(input_scale=args.input_scale)
+    mcfg = ARNetConfig(part_weight=args.part_weight)
+    if args.input_scale is not None:
+        mcfg = dataclasses.replace(mcfg, input_scale=args.input_scale)
     meta = train(args.data, out, args.variant, cfg, model_config=mcfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),

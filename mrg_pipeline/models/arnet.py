@@ -56,12 +56,14 @@ from mrg_pipeline.models.backbone import Backbone
 from mrg_pipeline.models.ops import (box_iou, clip_boxes, decode_boxes, encode_boxes, intersection_over_first, nms,
                                      roi_align, to_continuous, union_boxes)
 from mrg_pipeline.models.rpn import RPN, RPNConfig
-from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
+from mrg_pipeline.types import AFFORDANCES, Box, Graph, GraphEdge, GraphNode, Relation
 
 VARIANTS: tuple[str, ...] = ("base", "att", "ct", "att+ct")
 NUM_RELATIONS = len(Relation)  # R = 6; class 0 of the relation head is "no relation"
 HEAD_WEIGHTS = (10.0, 10.0, 5.0, 5.0)
 BN_STATS = ("image", "running")
+#: :meth:`ARNet.part_loss`: the cross-entropy weight of background pixels (most of a frame)
+PART_BACKGROUND_WEIGHT = 0.25
 
 
 def check_variant(variant: str) -> str:
@@ -115,6 +117,9 @@ class ARNetConfig:
     rel_pos_fraction: float = 0.5
     attribute_weight: float = 1.0
     relation_weight: float = 1.0
+    # weight of the auxiliary affordance-part loss on the backbone (training only; 0: no part head,
+    # the paper's AR-Net). Not in the paper: see ARNet.part_loss
+    part_weight: float = 0.0
     rpn: RPNConfig = field(default_factory=RPNConfig)
 
     @property
@@ -288,6 +293,7 @@ class ARNet(nn.Module):
         self.rel_object = nn.Linear(config.obj_dim, config.head_dim)
         self.rel_subgraph = nn.Linear(config.sub_channels, config.head_dim)
         self.rel_cls = nn.Linear(config.head_dim, NUM_RELATIONS + 1)
+        self.part_head = nn.Conv2d(c, len(AFFORDANCES), 1) if config.part_weight > 0 else None
 
     # ------------------------------------------------------------------ pieces
 
@@ -398,6 +404,8 @@ class ARNet(nn.Module):
         reduced = None if rpn_only else self.sub_reduce(feat)
         zero = feat.sum() * 0.0
         sums = {k: zero for k in ("rpn_cls", "rpn_box", "obj_cls", "obj_box", "attribute", "relation")}
+        if self.part_head is not None:
+            sums["parts"] = cfg.part_weight * self.part_loss(feat, torch.stack([t["parts"] for t in targets]).to(feat.device))
         nb = images.shape[0]
         for b in range(nb):
             t = targets[b]
@@ -427,6 +435,19 @@ class ARNet(nn.Module):
         losses = {k: v / nb for k, v in sums.items()}
         losses["total"] = sum(losses.values())
         return losses
+
+    def part_loss(self, feat: torch.Tensor, parts: torch.Tensor) -> torch.Tensor:
+        """The auxiliary affordance-part loss (``part_weight`` > 0; not in the paper): a 1×1
+        convolution of the backbone's stride-16 features gives logits over background + the 8
+        affordances (:data:`AFFORDANCES`), bilinearly upsampled to the part mask ``parts``
+        ``(B, h, w)`` (indices at the model's input scale), and the pixel-wise cross-entropy
+        with background weighted :data:`PART_BACKGROUND_WEIGHT`. The part labels are the same
+        on seen and novel categories (a blade is ``cut`` on every knife), so the features the
+        RoIs read are pushed toward the parts that carry a relation, not a category's look."""
+        logits = F.interpolate(self.part_head(feat), size=parts.shape[-2:], mode="bilinear", align_corners=False)
+        w = torch.ones(len(AFFORDANCES), device=feat.device)
+        w[0] = PART_BACKGROUND_WEIGHT
+        return F.cross_entropy(logits, parts.long(), weight=w)
 
     def _sample_rois(self, props: torch.Tensor, gt: torch.Tensor, generator: torch.Generator | None):
         """Proposals + GT boxes, sampled: ``(rois, matched GT index, is foreground)``."""

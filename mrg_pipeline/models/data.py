@@ -6,7 +6,8 @@ refer to that numbering). :class:`ARNetDataset` is the torch ``Dataset`` of the 
 an item is ``(image (3, h, w) float in [0, 1] at the model's input scale, target, record)``
 with ``target`` = ``boxes`` (G, 4) in full-resolution inclusive pixel corners, ``attributes``
 (G, R) multi-hot, ``attribute_valid`` (G,) (False for objects without attributes: foods),
-``relations`` (G, G, R) multi-hot. :func:`collate` batches items of equal size;
+``relations`` (G, G, R) multi-hot, and with ``parts=True`` ``parts`` (h, w) uint8, the part
+mask (:data:`~mrg_pipeline.types.AFFORDANCES` indices) at the input scale. :func:`collate` batches items of equal size;
 :func:`flip_horizontal` is the training augmentation (relations do not depend on left/right).
 """
 
@@ -119,13 +120,15 @@ def read_rgb(path: Path) -> np.ndarray:
 
 
 class ARNetDataset(torch.utils.data.Dataset):
-    """Images at ``scale`` (cached in memory as uint8) with their targets."""
+    """Images at ``scale`` (cached in memory as uint8) with their targets (and part masks)."""
 
-    def __init__(self, records: Sequence[ImageRecord], scale: float, cache: bool = True):
+    def __init__(self, records: Sequence[ImageRecord], scale: float, cache: bool = True, parts: bool = False):
         self.records = list(records)
         self.scale = scale
         self.cache = cache
+        self.parts = parts
         self._images: dict[int, torch.Tensor] = {}
+        self._parts: dict[int, torch.Tensor] = {}
 
     def __len__(self) -> int:
         return len(self.records)
@@ -140,6 +143,25 @@ class ARNetDataset(torch.utils.data.Dataset):
             self._images[i] = (t * 255.0).round().to(torch.uint8)
         return t
 
+    def part_mask(self, i: int) -> torch.Tensor:
+        """``(h, w)`` uint8 part mask of image ``i`` at the input scale (nearest-neighbour)."""
+        if i in self._parts:
+            return self._parts[i]
+        import cv2
+
+        r = self.records[i]
+        path = r.image_path.parents[1] / r.annotation["files"]["part_mask"]
+        m = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if m is None:
+            raise MrgError(f"cannot read part mask {path}")
+        if self.scale != 1.0:
+            m = cv2.resize(m, (int(round(r.width * self.scale)), int(round(r.height * self.scale))),
+                           interpolation=cv2.INTER_NEAREST)
+        t = torch.from_numpy(np.ascontiguousarray(m))
+        if self.cache:
+            self._parts[i] = t
+        return t
+
     def __getitem__(self, i: int):
         r = self.records[i]
         target = {
@@ -148,6 +170,8 @@ class ARNetDataset(torch.utils.data.Dataset):
             "attribute_valid": torch.from_numpy(r.attribute_valid.copy()),
             "relations": torch.from_numpy(r.relation_matrix()),
         }
+        if self.parts:
+            target["parts"] = self.part_mask(i)
         return self.image(i), target, r
 
 
@@ -155,7 +179,10 @@ def flip_horizontal(image: torch.Tensor, target: dict[str, torch.Tensor], width:
     """Mirror an item left–right (boxes in full-resolution inclusive corners of ``width``)."""
     b = target["boxes"].clone()
     b[:, 0], b[:, 2] = width - 1 - target["boxes"][:, 2], width - 1 - target["boxes"][:, 0]
-    return image.flip(-1), {**target, "boxes": b}
+    flipped = {**target, "boxes": b}
+    if "parts" in target:
+        flipped["parts"] = target["parts"].flip(-1)
+    return image.flip(-1), flipped
 
 
 def collate(batch):

@@ -166,7 +166,7 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
               "images": len(data.records)}
     logp = log_path(out)
     start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, "arnet", "data, variant or settings")
-    ds = ARNetDataset(data.records, mcfg.input_scale)
+    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0)
     n = len(ds)
     total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
     t_start = time.perf_counter()
