@@ -103,6 +103,24 @@ def test_training_items_carry_the_part_mask_at_the_input_scale(dataset):
     assert "parts" not in ARNetDataset(data.records, 0.5)[0][1]
 
 
+@pytest.mark.parametrize("average", ["micro", "image"])
+def test_eval_visual_table_has_the_protocol_ceiling(dataset, capsys, average):
+    from mrg_pipeline.cli import eval_visual
+    from mrg_pipeline.models.data import load_dataset as load
+    from mrg_pipeline.scoring.matching import image_from_graphs, recall_ceiling
+
+    out, _ = dataset
+    assert eval_visual.main(["--data", str(out), "--format", "json", "--quiet", "--average", average]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert rows and {r["variant"] for r in rows} >= {"att+ct"}
+    gt = [image_from_graphs(r.gt_graph(), None) for r in load(out).records]
+    for row in rows:
+        for k in (1, 5):
+            assert row[f"max@{k}"] == pytest.approx(100 * recall_ceiling(gt, k, image_averaged=average == "image"))
+            assert row[f"PR@{k}"] <= row[f"max@{k}"] + 1e-9 and row[f"RR@{k}"] <= row[f"max@{k}"] + 1e-9
+        assert row.get("average", "micro") == average
+
+
 def test_deterministic_per_seed_and_resumable(dataset):
     out, _ = dataset
     again = render_image("train", 2, seed=5)

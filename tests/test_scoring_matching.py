@@ -12,10 +12,12 @@ from mrg_pipeline.scoring.matching import (
     ImageRelations,
     PredRelation,
     Recall,
+    image_averaged_recall,
     image_from_graphs,
     image_recall,
     match_image,
     phrase_recall,
+    recall_ceiling,
     relationship_recall,
     top_k,
 )
@@ -155,3 +157,23 @@ def test_image_from_graphs_uses_every_edge_and_the_node_ids():
     # below the recognition threshold still counts for recall: RR uses the scores, not τ
     assert relationship_recall([image], 1) == Recall(1, 1)
     assert image_from_graphs(gt, None).predictions == ()
+
+
+def test_recall_ceiling_and_image_average_by_hand():
+    # image 1: three GT, its best prediction right; image 2: one GT, found; image 3: no GT
+    one = ImageRelations((GtRelation(A, POUR, B), GtRelation(B, CONTAIN, C), GtRelation(A, SCOOP, C)),
+                         (pred(A, POUR, B, 0.9), pred(B, CONTAIN, C, 0.8)))
+    two = ImageRelations((GtRelation(C, POUR, A),), (pred(C, POUR, A, 0.5),))
+    none = ImageRelations((), (pred(A, POUR, B, 0.9),))
+    images = [one, two, none]
+    # micro: at k = 1 at most one GT per image can match: (1 + 1) / 4
+    assert recall_ceiling(images, 1) == pytest.approx(2 / 4)
+    assert relationship_recall(images, 1) == Recall(2, 4)  # at the ceiling
+    assert recall_ceiling(images, 5) == 1.0 and relationship_recall(images, 5) == Recall(3, 4)
+    # averaged over the images with GT: (1/3 + 1) / 2 at k = 1, (2/3 + 1) / 2 at k = 5
+    assert recall_ceiling(images, 1, image_averaged=True) == pytest.approx((1 / 3 + 1) / 2)
+    assert image_averaged_recall(images, 1) == pytest.approx((1 / 3 + 1) / 2)
+    assert image_averaged_recall(images, 5) == pytest.approx((2 / 3 + 1) / 2)
+    assert recall_ceiling([none], 1) is None and image_averaged_recall([none], 1) is None
+    with pytest.raises(ValueError):
+        recall_ceiling(images, 0)

@@ -47,6 +47,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="dataset folder (repeat for several: e.g. test, intra, inter)")
     p.add_argument("--checkpoint", type=Path, action="append",
                    help="checkpoint(s) to evaluate (repeatable; default: the shipped ones, one per variant)")
+    p.add_argument("--average", choices=("micro", "image"), default="micro",
+                   help="recall averaged over GT triplets (micro, DESIGN §10's protocol, default) or over images "
+                   "(each image's recall, then their mean); max@1 and max@5 are that average's ceilings")
     p.add_argument("--max-images", type=int, default=0, help="evaluate only the first N images; 0 = all")
     p.add_argument("--format", choices=("table", "json"), default="table")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1, fastest on a shared machine; 0 = torch's default)")
@@ -87,12 +90,14 @@ def _body(argv: Sequence[str] | None) -> int:
     for ds in datasets:
         rows = []
         for path, net, meta in nets:
-            m = evaluate(net, ds.records, progress=not args.quiet, desc=f"{ds.index.get('split')} {meta['variant']}")
+            m = evaluate(net, ds.records, progress=not args.quiet, desc=f"{ds.index.get('split')} {meta['variant']}",
+                         average=args.average)
             rows.append((meta["variant"] if unique else f"{meta['variant']} {path.stem}", m))
             result.append({"data": str(ds.root), "split": ds.index.get("split"), "checkpoint": str(path),
                            "variant": meta["variant"], "hash": meta["hash"], **m})
         if args.format == "table":
-            print(format_table(rows, f"{ds.index.get('split')} ({ds.root}, {len(ds.records)} images)"))
+            print(format_table(rows, f"{ds.index.get('split')} ({ds.root}, {len(ds.records)} images; "
+                                     f"{'micro average' if args.average == 'micro' else 'averaged over images'})"))
             print()
     if args.format == "json":
         print(json.dumps(result, indent=1))

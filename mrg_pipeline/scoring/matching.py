@@ -22,6 +22,15 @@ each s, o an image box (inclusive pixel corners, IoU with the ``+1`` convention 
    undefined (``None``).
 
 PR@k here is *phrase-detection recall* (the paper's "PR"), not precision.
+
+**Ceiling.** Only ``k`` predictions of an image are ranked, so at most ``min(k, |GT_i|)`` of
+its GT can match: no method exceeds ``Σ_i min(k, |GT_i|) / Σ_i |GT_i|``
+(:func:`recall_ceiling`). At k = 1 on images with 5.3 GT triplets each (the seen test set:
+183 images, 974 triplets) that is 18.8 %; the paper's Table II reports PR@1 = 37.4 % on SMRD,
+whose own ceiling by this protocol is 183 / 865 = 21.2 %, so the paper's figure is not this
+protocol's micro average. :func:`image_averaged_recall` is the other common reading, the mean
+over images (with GT) of each image's recall, whose ceiling is ``mean_i min(k, |GT_i|) /
+|GT_i|``; it is reported beside the micro average, never instead of it.
 """
 
 from __future__ import annotations
@@ -168,6 +177,32 @@ def recall_at_k(
     for image in images:
         total = total + image_recall(image, k, iou_threshold, per_pair, phrase)
     return total
+
+
+def image_averaged_recall(
+    images: Iterable[ImageRelations],
+    k: int,
+    iou_threshold: float = DEFAULT_IOU,
+    per_pair: int | None = None,
+    phrase: bool = False,
+) -> float | None:
+    """RR@k or PR@k averaged over images instead of over GT triplets (images without GT are
+    left out; ``None`` when none has GT)."""
+    values = [r.value for r in (image_recall(i, k, iou_threshold, per_pair, phrase) for i in images) if r.total]
+    return sum(values) / len(values) if values else None
+
+
+def recall_ceiling(images: Iterable[ImageRelations], k: int, image_averaged: bool = False) -> float | None:
+    """The highest RR@k (and PR@k) any prediction can reach on ``images``: ``Σ min(k, |GT_i|) /
+    Σ |GT_i|``, or with ``image_averaged`` the mean over images with GT of ``min(k, |GT_i|) / |GT_i|``."""
+    if k < 1:
+        raise ValueError(f"k must be >= 1, got {k}")
+    sizes = [len(i.gt) for i in images if i.gt]
+    if not sizes:
+        return None
+    if image_averaged:
+        return sum(min(k, n) / n for n in sizes) / len(sizes)
+    return sum(min(k, n) for n in sizes) / sum(sizes)
 
 
 def relationship_recall(images: Iterable[ImageRelations], k: int, iou_threshold: float = DEFAULT_IOU,
