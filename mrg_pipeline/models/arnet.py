@@ -405,11 +405,13 @@ class ARNet(nn.Module):
         zero = feat.sum() * 0.0
         sums = {k: zero for k in ("rpn_cls", "rpn_box", "obj_cls", "obj_box", "attribute", "relation")}
         if self.part_head is not None:
-            sums["parts"] = cfg.part_weight * self.part_loss(feat, torch.stack([t["parts"] for t in targets]).to(feat.device))
+            sums["parts"] = zero
         nb = images.shape[0]
         for b in range(nb):
             t = targets[b]
             gt = t["boxes"].to(feat.device)
+            if self.part_head is not None:
+                sums["parts"] = sums["parts"] + cfg.part_weight * self.part_loss(feat[b:b + 1], t["parts"][None].to(feat.device))
             c_loss, r_loss = self.rpn.loss(anchors, logits[b], deltas[b], gt, width, height, generator)
             sums["rpn_cls"] = sums["rpn_cls"] + c_loss
             sums["rpn_box"] = sums["rpn_box"] + r_loss
