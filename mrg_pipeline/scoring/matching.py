@@ -25,8 +25,8 @@ PR@k here is *phrase-detection recall* (the paper's "PR"), not precision.
 
 **Ceiling.** Only ``k`` predictions of an image are ranked, so at most ``min(k, |GT_i|)`` of
 its GT can match: no method exceeds ``Σ_i min(k, |GT_i|) / Σ_i |GT_i|``
-(:func:`recall_ceiling`). At k = 1 on images with 5.3 GT triplets each (the seen test set:
-183 images, 974 triplets) that is 18.8 %; the paper's Table II reports PR@1 = 37.4 % on SMRD,
+(:func:`recall_ceiling`). At k = 1 on images with 5.5 GT triplets each (this version's seen
+test set: 183 images, 1,009 triplets) that is 18.1 %; the paper's Table II reports PR@1 = 37.4 % on SMRD,
 whose own ceiling by this protocol is 183 / 865 = 21.2 %, so the paper's figure is not this
 protocol's micro average. :func:`image_averaged_recall` is the other common reading, the mean
 over images (with GT) of each image's recall, whose ceiling is ``mean_i min(k, |GT_i|) /
