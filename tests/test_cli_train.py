@@ -24,6 +24,9 @@ def test_color_jitter_reaches_the_arnet_training_config(tmp_path, monkeypatch, c
     assert seen["model"].input_scale == 0.5
     assert train_cli.main(argv[:-3] + ["--input-scale", "1.0", "--quiet"]) == 0
     assert seen["model"].input_scale == 1.0
+    assert seen["model"].widths == (16, 32, 64, 128)
+    assert train_cli.main(argv[:-3] + ["--widths", "32,64,128,256", "--quiet"]) == 0
+    assert seen["model"].widths == (32, 64, 128, 256)
     capsys.readouterr()
 
 
@@ -39,3 +42,10 @@ def test_an_input_scale_out_of_range_is_a_one_line_error(tmp_path, capsys, value
     assert train_cli.main(["arnet", "--data", str(tmp_path), "--input-scale", value]) != 0
     err = capsys.readouterr().err.strip()
     assert "--input-scale" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("value", ["32,64,128", "a,b,c,d", "0,32,64,128"])
+def test_widths_that_are_not_four_channel_counts_are_a_one_line_error(tmp_path, capsys, value):
+    assert train_cli.main(["arnet", "--data", str(tmp_path), "--widths", value]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "--widths" in err and len(err.splitlines()) == 1

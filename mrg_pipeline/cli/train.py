@@ -48,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
                    "of the training image (default 0: off)")
     p.add_argument("--input-scale", type=float, default=None, metavar="S",
                    help="arnet: the 640×480 frame is resized by S before the backbone (default: ARNetConfig's 0.5)")
+    p.add_argument("--widths", type=str, default=None, metavar="C1,C2,C3,C4",
+                   help="arnet: channels of the backbone's four stages (default: ARNetConfig's 16,32,64,128)")
     p.add_argument("--part-weight", type=float, default=0.0, metavar="W",
                    help="arnet: weight of an auxiliary affordance-part loss on the backbone's features (training "
                    "only; not in the paper; default 0: off)")
@@ -68,6 +70,17 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _widths(text: str) -> tuple[int, int, int, int]:
+    """``--widths C1,C2,C3,C4``: four positive channel counts."""
+    try:
+        w = tuple(int(t) for t in text.split(","))
+    except ValueError:
+        w = ()
+    if len(w) != 4 or not all(1 <= c <= 1024 for c in w):
+        raise MrgError(f"--widths must be four channel counts in [1, 1024] separated by commas, got {text!r}")
+    return w  # type: ignore[return-value]
+
+
 def _body(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.model not in MODELS:
@@ -78,6 +91,7 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
         raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
+    widths = _widths(args.widths) if args.widths is not None else None
     if not 0.0 <= args.part_weight <= 100.0:
         raise MrgError(f"--part-weight must be in [0, 100], got {args.part_weight}")
     import torch
@@ -104,6 +118,8 @@ def _body(argv: Sequence[str] | None) -> int:
     mcfg = ARNetConfig(part_weight=args.part_weight)
     if args.input_scale is not None:
         mcfg = dataclasses.replace(mcfg, input_scale=args.input_scale)
+    if widths is not None:
+        mcfg = dataclasses.replace(mcfg, widths=widths)
     meta = train(args.data, out, args.variant, cfg, model_config=mcfg, restart=args.restart, progress=not args.quiet, device=device)
     m = meta["metrics"]
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),
