@@ -1,7 +1,7 @@
 """Task recognition rate (TRR) of an MRG method on a whole suite, without manipulation.
 
     python benchmarks/trr_suite.py [--suite episodes/suites/paper.yaml] [--method arnet|dkg|as|oracle]
-                                   [--variant att+ct] [--checkpoint FILE] [--only NAME,...]
+                                   [--variant att+ct] [--checkpoint FILE ...] [--only NAME,...]
 
 Each scene runs the stages an episode runs up to task recognition (scene → settle → capture →
 MRG → recognition, DESIGN §3.1–3.4), with the same code as ``mrg-run``, and nothing is recorded.
@@ -9,6 +9,11 @@ Recognition is what TRR counts, so this gives ``mrg-run``'s TRR on the suite in 
 per scene instead of a minute. Prints one line per scene (recognised or not, the matched
 edge's score, the number of MRG edges above the threshold) and TRR per split and relation
 with 95 % Wilson intervals.
+
+With several ``--checkpoint`` files each scene is captured once and every checkpoint builds its
+MRG from the same frame; the per-split table is printed per checkpoint, then a matrix of
+which checkpoint recognises which scene and, per scene, by how many of them. A scene none of
+several trainings recognises is a limit of the model family, not of one training's draw.
 """
 
 from __future__ import annotations
@@ -28,8 +33,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--suite", default=str(ROOT / "episodes" / "suites" / "paper.yaml"))
     ap.add_argument("--method", default="arnet", help="arnet (default), dkg, as or oracle (make_method's names)")
     ap.add_argument("--variant", default=None)
-    ap.add_argument("--checkpoint", default=None,
-                    help="arnet: its checkpoint; dkg: the detector's; as: the AR-Net whose detections give the boxes")
+    ap.add_argument("--checkpoint", action="append", default=None,
+                    help="arnet: its checkpoint; dkg: the detector's; as: the AR-Net whose detections give the boxes "
+                    "(repeatable: every checkpoint on the same captures)")
     ap.add_argument("--only", default="", help="comma-separated scene names (default: all)")
     args = ap.parse_args(argv)
 
@@ -38,7 +44,6 @@ def main(argv: list[str] | None = None) -> int:
     from mrg_pipeline.methods import make_method
     from mrg_pipeline.scene.instantiate import instantiate
     from mrg_pipeline.scene.suite import load_suite
-    from mrg_pipeline.scoring.rates import wilson_interval
     from mrg_pipeline.sim import layout
     from mrg_pipeline.sim.world import World
     from mrg_pipeline.stages.capture import capture
@@ -49,24 +54,44 @@ def main(argv: list[str] | None = None) -> int:
     if args.only:
         keep = set(args.only.split(","))
         specs = [s for s in specs if s.name in keep]
-    hits: dict[tuple[str, str], list[bool]] = defaultdict(list)
+    checkpoints: list[str | None] = list(args.checkpoint or [None])
+    hits: list[dict[tuple[str, str], list[bool]]] = [defaultdict(list) for _ in checkpoints]
+    labels = [args.method for _ in checkpoints]
+    per_scene: list[tuple[str, list[bool]]] = []
     t0 = time.perf_counter()
-    method_label = args.method
     for k, spec in enumerate(specs, 1):
         scene = instantiate(spec)
         world = World(scene, layout.camera_pose())
         world.settle()
         cap, gt = capture(world, np.random.default_rng(spec.seed))
-        method = make_method(args.method, gt, args.variant, args.checkpoint)
-        method_label = f"{args.method} {getattr(method, 'variant', '')} {getattr(method, 'checkpoint', '')[:19]}".strip()
-        graph = method.build_mrg(cap)
         task = scene.task
-        rec = recognise(graph, TaskRequest(task, gt.boxes[task.subject], gt.boxes[task.object]))
-        n_edges = sum(1 for e in graph.edges if e.score >= graph.threshold)
-        hits[(spec.split, task.relation.label)].append(rec.recognised)
-        score = f"{rec.score:.3f}" if rec.recognised else "  -  "
-        print(f"[{k:2d}/{len(specs)}] {'ok  ' if rec.recognised else 'miss'} {spec.name:<18} {task.relation.label:<8} "
-              f"score {score}  edges {n_edges:2d}  {'' if rec.recognised else rec.message}", flush=True)
+        request = TaskRequest(task, gt.boxes[task.subject], gt.boxes[task.object])
+        row = []
+        for c, checkpoint in enumerate(checkpoints):
+            method = make_method(args.method, gt, args.variant, checkpoint)
+            labels[c] = f"{args.method} {getattr(method, 'variant', '')} {getattr(method, 'checkpoint', '')[:19]}".strip()
+            graph = method.build_mrg(cap)
+            rec = recognise(graph, request)
+            n_edges = sum(1 for e in graph.edges if e.score >= graph.threshold)
+            hits[c][(spec.split, task.relation.label)].append(rec.recognised)
+            row.append(rec.recognised)
+            score = f"{rec.score:.3f}" if rec.recognised else "  -  "
+            tag = f" #{c}" if len(checkpoints) > 1 else ""
+            print(f"[{k:2d}/{len(specs)}]{tag} {'ok  ' if rec.recognised else 'miss'} {spec.name:<18} {task.relation.label:<8} "
+                  f"score {score}  edges {n_edges:2d}  {'' if rec.recognised else rec.message}", flush=True)
+        per_scene.append((spec.name, row))
+
+    for c, checkpoint in enumerate(checkpoints):
+        _print_rates(hits[c], labels[c] + (f"; #{c} {checkpoint}" if len(checkpoints) > 1 else ""))
+    if len(checkpoints) > 1:
+        _print_matrix(per_scene, len(checkpoints))
+    print(f"total {time.perf_counter() - t0:.0f} s for {len(specs)} scenes")
+    return 0
+
+
+def _print_rates(hits: dict[tuple[str, str], list[bool]], label: str) -> None:
+    """TRR per split and relation with 95 % Wilson intervals."""
+    from mrg_pipeline.scoring.rates import wilson_interval
 
     def cell(rows: list[bool]) -> str:
         if not rows:
@@ -76,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rels = sorted({r for _, r in hits})
     splits = [s for s in ("seen", "intra", "inter") if any(k[0] == s for k in hits)]
-    print(f"\nTRR per split and relation ({method_label}; 95 % Wilson intervals)")
+    print(f"\nTRR per split and relation ({label}; 95 % Wilson intervals)")
     print(f"{'split':<7}" + "".join(f"{r:>24}" for r in rels) + f"{'all':>26}")
     for s in splits:
         row = [hits.get((s, r), []) for r in rels]
@@ -84,8 +109,16 @@ def main(argv: list[str] | None = None) -> int:
     every = [v for rows in hits.values() for v in rows]
     print(f"{'all':<7}" + "".join(f"{cell(sum((hits.get((s, r), []) for s in splits), [])):>24}" for r in rels)
           + f"{cell(every):>26}")
-    print(f"total {time.perf_counter() - t0:.0f} s for {len(specs)} scenes")
-    return 0
+
+
+def _print_matrix(per_scene: list[tuple[str, list[bool]]], n: int) -> None:
+    """One row per scene: x where checkpoint #c recognises it, and by how many of the n."""
+    print(f"\nrecognised per scene and checkpoint (x: recognised; last column: by how many of {n})")
+    print(f"{'scene':<20}" + "".join(f"{c:>3}" for c in range(n)) + "    of n")
+    for name, row in per_scene:
+        print(f"{name:<20}" + "".join(f"{'x' if r else '.':>3}" for r in row) + f"  {sum(row):>2}/{n}")
+    never = [name for name, row in per_scene if not any(row)]
+    print(f"recognised by none: {len(never)} ({', '.join(never) or '-'})")
 
 
 if __name__ == "__main__":
