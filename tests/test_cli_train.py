@@ -8,7 +8,7 @@ import mrg_pipeline.models.train as train_module
 from mrg_pipeline.cli import train as train_cli
 
 
-def test_color_jitter_reaches_the_arnet_training_config(tmp_path, monkeypatch, capsys):
+def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, monkeypatch, capsys):
     seen = {}
 
     def fake_train(data, out, variant, cfg, **kwargs):
