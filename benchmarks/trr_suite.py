@@ -42,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
 
     from mrg_pipeline.methods import make_method
+    from mrg_pipeline.methods.base import Method
     from mrg_pipeline.scene.instantiate import instantiate
     from mrg_pipeline.scene.suite import load_suite
     from mrg_pipeline.sim import layout
@@ -58,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     hits: list[dict[tuple[str, str], list[bool]]] = [defaultdict(list) for _ in checkpoints]
     labels = [args.method for _ in checkpoints]
     per_scene: list[tuple[str, list[bool]]] = []
+    methods: dict[int, Method] = {}
     t0 = time.perf_counter()
     for k, spec in enumerate(specs, 1):
         scene = instantiate(spec)
@@ -68,7 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         request = TaskRequest(task, gt.boxes[task.subject], gt.boxes[task.object])
         row = []
         for c, checkpoint in enumerate(checkpoints):
-            method = make_method(args.method, gt, args.variant, checkpoint)
+            if c not in methods or args.method == "oracle":  # only the oracle's MRG depends on the scene's ground truth
+                methods[c] = make_method(args.method, gt, args.variant, checkpoint)
+            method = methods[c]
             labels[c] = f"{args.method} {getattr(method, 'variant', '')} {getattr(method, 'checkpoint', '')[:19]}".strip()
             graph = method.build_mrg(cap)
             rec = recognise(graph, request)
