@@ -72,8 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         for c, checkpoint in enumerate(checkpoints):
             if c not in methods or args.method == "oracle":  # only the oracle's MRG depends on the scene's ground truth
                 methods[c] = make_method(args.method, gt, args.variant, checkpoint)
+                labels[c] = f"{args.method} {getattr(methods[c], 'variant', '')} {getattr(methods[c], 'checkpoint', '')[:19]}".strip()
             method = methods[c]
-            labels[c] = f"{args.method} {getattr(method, 'variant', '')} {getattr(method, 'checkpoint', '')[:19]}".strip()
             graph = method.build_mrg(cap)
             rec = recognise(graph, request)
             n_edges = sum(1 for e in graph.edges if e.score >= graph.threshold)
