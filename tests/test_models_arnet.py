@@ -200,6 +200,29 @@ def test_color_jitter_is_deterministic_keeps_range_and_grey_hue():
     assert torch.allclose(grey[0], grey[1], atol=1e-5) and torch.allclose(grey[1], grey[2], atol=1e-5)
 
 
+def test_object_color_changes_each_object_on_its_own_and_leaves_the_rest():
+    from mrg_pipeline.models.train import OBJECT_BRIGHTNESS, color_matrix, object_color
+
+    x = 0.3 + 0.05 * torch.rand(3, 6, 8)  # near grey, so no channel is clamped
+    inst = torch.zeros(6, 8, dtype=torch.uint8)
+    inst[1:3, 1:4] = 1
+    inst[3:5, 4:7] = 2
+    a = object_color(x, inst, torch.Generator().manual_seed(3), 1.0)
+    assert torch.equal(a, object_color(x, inst, torch.Generator().manual_seed(3), 1.0))
+    assert torch.equal(a[:, inst == 0], x[:, inst == 0])  # the table and background untouched
+    for k in (1, 2):  # every pixel of one object goes through the same colour matrix
+        sel = inst == k
+        m = torch.linalg.lstsq(x[:, sel].T, a[:, sel].T).solution.T
+        assert torch.allclose(m @ x[:, sel], a[:, sel], atol=1e-4) and not torch.allclose(m, torch.eye(3), atol=1e-3)
+    assert torch.equal(object_color(x, inst, torch.Generator().manual_seed(3), 0.0), x)
+    # the draws are per id, so an object's change does not depend on which others are present
+    only2 = torch.where(inst == 2, inst, torch.zeros_like(inst))
+    assert torch.equal(object_color(x, only2, torch.Generator().manual_seed(3), 1.0)[:, inst == 2], a[:, inst == 2])
+    # the map keeps grey grey under any hue rotation and scales it by the brightness
+    g = color_matrix(1.0, 1.3, OBJECT_BRIGHTNESS[0]) @ torch.full((3,), 0.5)
+    assert torch.allclose(g, torch.full((3,), 0.5 * OBJECT_BRIGHTNESS[0]), atol=1e-5)
+
+
 def test_batchnorm_recalibration_is_the_mean_of_the_images_statistics():
     from mrg_pipeline.models.train import recalibrate_batchnorm
 
@@ -248,12 +271,14 @@ def test_part_loss_is_off_by_default_and_trains_the_backbone_when_on():
     assert ARNet(ARNetConfig.from_dict(old)).part_head is None
 
 
-def test_flip_mirrors_the_part_mask_with_the_boxes():
+def test_flip_mirrors_the_part_and_instance_masks_with_the_boxes():
     from mrg_pipeline.models.data import flip_horizontal
 
     parts = torch.zeros(4, 6, dtype=torch.uint8)
     parts[1, 0] = 3
     image = torch.zeros(3, 4, 6)
-    _, t = flip_horizontal(image, {"boxes": torch.tensor([[0.0, 0.0, 1.0, 1.0]]), "parts": parts}, 6)
+    _, t = flip_horizontal(image, {"boxes": torch.tensor([[0.0, 0.0, 1.0, 1.0]]), "parts": parts,
+                                   "instance": parts.clone()}, 6)
     assert t["parts"][1, 5] == 3 and int(t["parts"].sum()) == 3
+    assert torch.equal(t["instance"], t["parts"])
     assert t["boxes"].tolist() == [[4.0, 0.0, 5.0, 1.0]]

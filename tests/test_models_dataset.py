@@ -103,6 +103,20 @@ def test_training_items_carry_the_part_mask_at_the_input_scale(dataset):
     assert "parts" not in ARNetDataset(data.records, 0.5)[0][1]
 
 
+def test_training_items_carry_the_instance_mask_at_the_input_scale(dataset):
+    from mrg_pipeline.models.data import ARNetDataset
+
+    out, _ = dataset
+    data = load_dataset(out)
+    r = data.records[0]
+    full = cv2.imread(str(out / r.annotation["files"]["instance_mask"]), cv2.IMREAD_UNCHANGED)
+    image, target, _ = ARNetDataset(data.records, 0.5, instances=True)[0]
+    want = cv2.resize(full, (r.width // 2, r.height // 2), interpolation=cv2.INTER_NEAREST)
+    assert target["instance"].shape == image.shape[1:] and np.array_equal(target["instance"].numpy(), want)
+    assert {o + 1 for o in r.object_indices} <= set(np.unique(want).tolist())
+    assert "instance" not in ARNetDataset(data.records, 0.5)[0][1]
+
+
 @pytest.mark.parametrize("average", ["micro", "image"])
 def test_eval_visual_table_has_the_protocol_ceiling(dataset, capsys, average):
     from mrg_pipeline.cli import eval_visual

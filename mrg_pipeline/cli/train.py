@@ -46,6 +46,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--color-jitter", type=float, default=0.0, metavar="P",
                    help="arnet: probability per step of a random hue rotation, saturation and brightness change "
                    "of the training image (default 0: off)")
+    p.add_argument("--object-color", type=float, default=0.0, metavar="P",
+                   help="arnet: probability per object and step of its own random hue, saturation and brightness "
+                   "change (instance masks; not in the paper; default 0: off)")
     p.add_argument("--input-scale", type=float, default=None, metavar="S",
                    help="arnet: the 640×480 frame is resized by S before the backbone (default: ARNetConfig's 0.5)")
     p.add_argument("--widths", type=str, default=None, metavar="C1,C2,C3,C4",
@@ -89,6 +92,8 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
     if not 0.0 <= args.color_jitter <= 1.0:
         raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
+    if not 0.0 <= args.object_color <= 1.0:
+        raise MrgError(f"--object-color is a probability in [0, 1], got {args.object_color}")
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
         raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
     widths = _widths(args.widths) if args.widths is not None else None
@@ -112,6 +117,7 @@ def _body(argv: Sequence[str] | None) -> int:
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
+                      object_color=args.object_color,
                       max_images=args.max_images, save_every=args.save_every or 200)
     from mrg_pipeline.models.arnet import ARNetConfig
 

@@ -6,8 +6,10 @@ refer to that numbering). :class:`ARNetDataset` is the torch ``Dataset`` of the 
 an item is ``(image (3, h, w) float in [0, 1] at the model's input scale, target, record)``
 with ``target`` = ``boxes`` (G, 4) in full-resolution inclusive pixel corners, ``attributes``
 (G, R) multi-hot, ``attribute_valid`` (G,) (False for objects without attributes: foods),
-``relations`` (G, G, R) multi-hot, and with ``parts=True`` ``parts`` (h, w) uint8, the part
-mask (:data:`~mrg_pipeline.types.AFFORDANCES` indices) at the input scale. :func:`collate` batches items of equal size;
+``relations`` (G, G, R) multi-hot, with ``parts=True`` ``parts`` (h, w) uint8, the part
+mask (:data:`~mrg_pipeline.types.AFFORDANCES` indices) at the input scale, and with
+``instances=True`` ``instance`` (h, w) uint8, the instance mask (0 background, k + 1 the
+scene's object k) at the input scale. :func:`collate` batches items of equal size;
 :func:`flip_horizontal` is the training augmentation (relations do not depend on left/right).
 """
 
@@ -120,15 +122,17 @@ def read_rgb(path: Path) -> np.ndarray:
 
 
 class ARNetDataset(torch.utils.data.Dataset):
-    """Images at ``scale`` (cached in memory as uint8) with their targets (and part masks)."""
+    """Images at ``scale`` (cached in memory as uint8) with their targets (and part or instance masks)."""
 
-    def __init__(self, records: Sequence[ImageRecord], scale: float, cache: bool = True, parts: bool = False):
+    def __init__(self, records: Sequence[ImageRecord], scale: float, cache: bool = True, parts: bool = False,
+                 instances: bool = False):
         self.records = list(records)
         self.scale = scale
         self.cache = cache
         self.parts = parts
+        self.instances = instances
         self._images: dict[int, torch.Tensor] = {}
-        self._parts: dict[int, torch.Tensor] = {}
+        self._masks: dict[tuple[str, int], torch.Tensor] = {}
 
     def __len__(self) -> int:
         return len(self.records)
@@ -145,21 +149,28 @@ class ARNetDataset(torch.utils.data.Dataset):
 
     def part_mask(self, i: int) -> torch.Tensor:
         """``(h, w)`` uint8 part mask of image ``i`` at the input scale (nearest-neighbour)."""
-        if i in self._parts:
-            return self._parts[i]
+        return self._mask("part_mask", i)
+
+    def instance_mask(self, i: int) -> torch.Tensor:
+        """``(h, w)`` uint8 instance mask of image ``i`` at the input scale (nearest-neighbour)."""
+        return self._mask("instance_mask", i)
+
+    def _mask(self, kind: str, i: int) -> torch.Tensor:
+        if (kind, i) in self._masks:
+            return self._masks[kind, i]
         import cv2
 
         r = self.records[i]
-        path = r.image_path.parents[1] / r.annotation["files"]["part_mask"]
+        path = r.image_path.parents[1] / r.annotation["files"][kind]
         m = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         if m is None:
-            raise MrgError(f"cannot read part mask {path}")
+            raise MrgError(f"cannot read {kind.replace('_', ' ')} {path}")
         if self.scale != 1.0:
             m = cv2.resize(m, (int(round(r.width * self.scale)), int(round(r.height * self.scale))),
                            interpolation=cv2.INTER_NEAREST)
         t = torch.from_numpy(np.ascontiguousarray(m))
         if self.cache:
-            self._parts[i] = t
+            self._masks[kind, i] = t
         return t
 
     def __getitem__(self, i: int):
@@ -172,6 +183,8 @@ class ARNetDataset(torch.utils.data.Dataset):
         }
         if self.parts:
             target["parts"] = self.part_mask(i)
+        if self.instances:
+            target["instance"] = self.instance_mask(i)
         return self.image(i), target, r
 
 
@@ -180,8 +193,9 @@ def flip_horizontal(image: torch.Tensor, target: dict[str, torch.Tensor], width:
     b = target["boxes"].clone()
     b[:, 0], b[:, 2] = width - 1 - target["boxes"][:, 2], width - 1 - target["boxes"][:, 0]
     flipped = {**target, "boxes": b}
-    if "parts" in target:
-        flipped["parts"] = target["parts"].flip(-1)
+    for key in ("parts", "instance"):
+        if key in target:
+            flipped[key] = target[key].flip(-1)
     return image.flip(-1), flipped
 
 

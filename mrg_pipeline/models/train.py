@@ -52,6 +52,7 @@ class TrainConfig:
     rpn_only_epochs: int = 0
     flip: bool = True
     color_jitter: float = 0.0  # probability per step of a random hue rotation, saturation and brightness change (0: off)
+    object_color: float = 0.0  # probability per object and step of its own colour change (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
@@ -91,26 +92,59 @@ def _truncate_log(path: Path, iteration: int) -> None:
     path.write_text("".join(k + "\n" for k in keep))
 
 
+def color_matrix(theta: float, sat: float, bright: float) -> torch.Tensor:
+    """The 3×3 linear colour map ``bright · (sat · R + (1 − sat) · G R)``: ``R`` rotates RGB by
+    ``theta`` about the grey axis (1, 1, 1)/√3 (Rodrigues' formula: a hue rotation that keeps
+    grey grey), ``G`` projects on the grey axis (every entry 1/3), so ``sat`` scales the
+    distance from grey (saturation) and ``bright`` every channel."""
+    k = torch.full((3,), 1.0 / math.sqrt(3.0))
+    kx = torch.tensor([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    rot = torch.eye(3) * math.cos(theta) + math.sin(theta) * kx + (1.0 - math.cos(theta)) * torch.outer(k, k)
+    grey = torch.full((3, 3), 1.0 / 3.0)
+    return bright * (sat * rot + (1.0 - sat) * grey @ rot)
+
+
 def color_jitter(image: torch.Tensor, generator: torch.Generator, p: float = 0.8) -> torch.Tensor:
     """With probability ``p``, a random photometric change of a ``(3, h, w)`` image in [0, 1]:
-    a hue rotation by U(−180°, 180°) about the grey axis, saturation × U(0.5, 1.5) and
+    :func:`color_matrix` with a hue rotation by U(−180°, 180°), saturation × U(0.5, 1.5) and
     brightness × U(0.75, 1.25), clamped to [0, 1]. The held-out (intra) instances differ from
     the training ones in colour and material, which this augmentation varies; boxes and
     relations are unchanged."""
     u = torch.rand(4, generator=generator)
     if float(u[0]) >= p:
         return image
-    theta = (2.0 * float(u[1]) - 1.0) * math.pi
-    sat = 0.5 + float(u[2])
-    bright = 0.75 + 0.5 * float(u[3])
-    # rotation about (1, 1, 1)/√3 (Rodrigues), then saturation about the grey value
-    k = torch.full((3,), 1.0 / math.sqrt(3.0))
-    kx = torch.tensor([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    rot = torch.eye(3) * math.cos(theta) + math.sin(theta) * kx + (1.0 - math.cos(theta)) * torch.outer(k, k)
-    grey = torch.full((3, 3), 1.0 / 3.0)
-    m = bright * (sat * rot + (1.0 - sat) * grey @ rot)
+    m = color_matrix((2.0 * float(u[1]) - 1.0) * math.pi, 0.5 + float(u[2]), 0.75 + 0.5 * float(u[3]))
     out = torch.einsum("ij,jhw->ihw", m, image)
     return out.clamp_(0.0, 1.0)
+
+
+#: Brightness factors of :func:`object_color`, drawn log-uniformly: 0.35 darkens a silver blade
+#: toward the held-out black one, 2.0 brightens it toward white.
+OBJECT_BRIGHTNESS = (0.35, 2.0)
+
+
+def object_color(image: torch.Tensor, instance: torch.Tensor, generator: torch.Generator, p: float = 0.5) -> torch.Tensor:
+    """Each object of a ``(3, h, w)`` image in [0, 1] (the pixels of one id > 0 of the
+    ``(h, w)`` ``instance`` mask), with probability ``p`` on its own, gets its own
+    :func:`color_matrix`: hue rotation U(−180°, 180°), saturation × U(0.3, 1.7) and brightness ×
+    log-U(:data:`OBJECT_BRIGHTNESS`), clamped to [0, 1]; the table and the other objects are
+    unchanged. Image-level jitter moves every colour together, so a silver knife stays the one
+    grey object of the scene; this breaks what an object's colour says of its category (the
+    held-out instances are other colours and materials), leaving its shape. Draws are made for
+    every id 1…255 in order, so an object's change does not depend on which others are seen."""
+    ids = torch.unique(instance)
+    ids = ids[ids > 0]
+    u = torch.rand(256, 4, generator=generator)
+    out = image.clone()
+    lo, hi = math.log(OBJECT_BRIGHTNESS[0]), math.log(OBJECT_BRIGHTNESS[1])
+    for k in ids.tolist():
+        if float(u[k, 0]) >= p:
+            continue
+        m = color_matrix((2.0 * float(u[k, 1]) - 1.0) * math.pi, 0.3 + 1.4 * float(u[k, 2]),
+                         math.exp(lo + (hi - lo) * float(u[k, 3])))
+        sel = instance == k
+        out[:, sel] = (m @ image[:, sel]).clamp_(0.0, 1.0)
+    return out
 
 
 def log_path(out: Path) -> Path:
@@ -166,7 +200,7 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
               "images": len(data.records)}
     logp = log_path(out)
     start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, "arnet", "data, variant or settings")
-    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0)
+    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0, instances=config.object_color > 0)
     n = len(ds)
     total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
     t_start = time.perf_counter()
@@ -197,6 +231,9 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
             image, target, rec = ds[i]
             if config.flip and flips[pos]:
                 image, target = flip_horizontal(image, target, rec.width)
+            if config.object_color:
+                ogen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 700_000_000)
+                image = object_color(image, target.pop("instance"), ogen, config.object_color)
             if config.color_jitter:
                 cgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 500_000_000)
                 image = color_jitter(image, cgen, config.color_jitter)
