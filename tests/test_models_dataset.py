@@ -89,32 +89,21 @@ def test_reader_gives_visible_objects_and_relations(dataset):
             assert bool(r.attribute_valid[k]) == bool(o["attributes"])
 
 
-def test_training_items_carry_the_part_mask_at_the_input_scale(dataset):
+@pytest.mark.parametrize("key,file,flag", [("parts", "part_mask", "parts"), ("instance", "instance_mask", "instances")])
+def test_training_items_carry_the_asked_mask_at_the_input_scale(dataset, key, file, flag):
     from mrg_pipeline.models.data import ARNetDataset
 
     out, _ = dataset
     data = load_dataset(out)
     r = data.records[0]
-    full = cv2.imread(str(out / r.annotation["files"]["part_mask"]), cv2.IMREAD_UNCHANGED)
-    image, target, _ = ARNetDataset(data.records, 0.5, parts=True)[0]
-    assert target["parts"].shape == image.shape[1:] == (r.height // 2, r.width // 2)
+    full = cv2.imread(str(out / r.annotation["files"][file]), cv2.IMREAD_UNCHANGED)
+    image, target, _ = ARNetDataset(data.records, 0.5, **{flag: True})[0]
+    assert target[key].shape == image.shape[1:] == (r.height // 2, r.width // 2)
     want = cv2.resize(full, (r.width // 2, r.height // 2), interpolation=cv2.INTER_NEAREST)
-    assert np.array_equal(target["parts"].numpy(), want) and set(np.unique(want)) > {0}
-    assert "parts" not in ARNetDataset(data.records, 0.5)[0][1]
-
-
-def test_training_items_carry_the_instance_mask_at_the_input_scale(dataset):
-    from mrg_pipeline.models.data import ARNetDataset
-
-    out, _ = dataset
-    data = load_dataset(out)
-    r = data.records[0]
-    full = cv2.imread(str(out / r.annotation["files"]["instance_mask"]), cv2.IMREAD_UNCHANGED)
-    image, target, _ = ARNetDataset(data.records, 0.5, instances=True)[0]
-    want = cv2.resize(full, (r.width // 2, r.height // 2), interpolation=cv2.INTER_NEAREST)
-    assert target["instance"].shape == image.shape[1:] and np.array_equal(target["instance"].numpy(), want)
-    assert {o + 1 for o in r.object_indices} <= set(np.unique(want).tolist())
-    assert "instance" not in ARNetDataset(data.records, 0.5)[0][1]
+    assert np.array_equal(target[key].numpy(), want) and set(np.unique(want)) > {0}
+    if key == "instance":  # every visible object's id k + 1 is there
+        assert {o + 1 for o in r.object_indices} <= set(np.unique(want).tolist())
+    assert key not in ARNetDataset(data.records, 0.5)[0][1]
 
 
 @pytest.mark.parametrize("average", ["micro", "image"])
