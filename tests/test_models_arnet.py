@@ -223,6 +223,32 @@ def test_object_color_changes_each_object_on_its_own_and_leaves_the_rest():
     assert torch.allclose(g, torch.full((3,), 0.5 * OBJECT_BRIGHTNESS[0]), atol=1e-5)
 
 
+def test_scale_jitter_resizes_the_image_its_parts_and_boxes_together():
+    from mrg_pipeline.models.train import SCALE_RANGE, scale_jitter
+
+    img = torch.zeros(3, 60, 80)  # an item at input scale 0.5 of a 160 × 120 frame
+    img[:, 10:30, 20:60] = 1.0  # the object: pixels 20..59 × 10..29 of the image, 40..119 × 20..59 of the frame
+    parts = torch.zeros(60, 80, dtype=torch.uint8)
+    parts[10:30, 20:60] = 3
+    target = {"boxes": torch.tensor([[40.0, 20.0, 119.0, 59.0]]), "parts": parts}
+    same = scale_jitter(img, target, 160, 120, torch.Generator().manual_seed(0), 0.0)
+    assert same[0] is img and same[2:] == (160, 120)
+    sizes = set()
+    for seed in range(6):
+        out, t, w, h = scale_jitter(img, target, 160, 120, torch.Generator().manual_seed(seed), 1.0)
+        h2, w2 = out.shape[-2:]
+        fx, fy = w2 / 80, h2 / 60
+        assert SCALE_RANGE[0] - 0.02 <= fx <= SCALE_RANGE[1] + 0.02 and abs(fx - fy) < 0.03
+        assert (w, h) == (round(160 * fx), round(120 * fy))  # the frame keeps the input's scale
+        assert t["parts"].shape == (h2, w2) and set(t["parts"].unique().tolist()) == {0, 3}
+        ys, xs = torch.nonzero(out[0] > 0.5, as_tuple=True)  # the object's pixels, in frame pixels
+        frame = torch.tensor([xs.min(), ys.min(), xs.max(), ys.max()]).double() * 2 + torch.tensor([0, 0, 1, 1])
+        assert torch.allclose(t["boxes"][0].double(), frame, atol=2.5)
+        assert torch.equal(scale_jitter(img, target, 160, 120, torch.Generator().manual_seed(seed), 1.0)[0], out)
+        sizes.add((h2, w2))
+    assert len(sizes) > 1
+
+
 def test_batchnorm_recalibration_is_the_mean_of_the_images_statistics():
     from mrg_pipeline.models.train import recalibrate_batchnorm
 

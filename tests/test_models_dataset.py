@@ -138,7 +138,8 @@ def test_deterministic_per_seed_and_resumable(dataset):
 
 
 def test_training_on_the_rendered_images_resumes_exactly(dataset, tmp_path):
-    """mrg-train's loop on the 3 images: 4 steps at once equal 2 steps, a stop, and 2 more."""
+    """mrg-train's loop on the 3 images, every augmentation on: 4 steps at once equal 2 steps,
+    a stop, and 2 more."""
     import torch
 
     before = torch.get_num_threads()
@@ -159,7 +160,8 @@ def _train_and_resume(dataset, tmp_path):
 
     out, _ = dataset
     a, b = tmp_path / "a.safetensors", tmp_path / "b.safetensors"
-    cfg = TrainConfig(epochs=2, max_steps=4, save_every=1, log_every=1, threshold_images=3)
+    cfg = TrainConfig(epochs=2, max_steps=4, save_every=1, log_every=1, threshold_images=3, color_jitter=1.0,
+                      object_color=0.5, scale_jitter=1.0)
     meta = train(out, a, "att+ct", cfg, progress=False, device=torch.device("cpu"))
     train(out, b, "att+ct", TrainConfig(**{**cfg.to_dict(), "max_steps": 2}), progress=False, device=torch.device("cpu"))
     assert all(p.exists() for p in resume_paths(b))

@@ -49,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--object-color", type=float, default=0.0, metavar="P",
                    help="arnet: probability per object and step of its own random hue, saturation and brightness "
                    "change (instance masks; not in the paper; default 0: off)")
+    p.add_argument("--scale-jitter", type=float, default=0.0, metavar="P",
+                   help="arnet: probability per step of resizing the training image and its boxes by a factor in "
+                   "[0.8, 1.25] (not in the paper; default 0: off)")
     p.add_argument("--input-scale", type=float, default=None, metavar="S",
                    help="arnet: the 640×480 frame is resized by S before the backbone (default: ARNetConfig's 0.5)")
     p.add_argument("--widths", type=str, default=None, metavar="C1,C2,C3,C4",
@@ -90,10 +93,9 @@ def _body(argv: Sequence[str] | None) -> int:
         raise UnknownNameError(f"unknown model {args.model!r} (known: {', '.join(MODELS)})")
     if args.epochs is not None and args.epochs < 1:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
-    if not 0.0 <= args.color_jitter <= 1.0:
-        raise MrgError(f"--color-jitter is a probability in [0, 1], got {args.color_jitter}")
-    if not 0.0 <= args.object_color <= 1.0:
-        raise MrgError(f"--object-color is a probability in [0, 1], got {args.object_color}")
+    for option in ("color_jitter", "object_color", "scale_jitter"):
+        if not 0.0 <= getattr(args, option) <= 1.0:
+            raise MrgError(f"--{option.replace('_', '-')} is a probability in [0, 1], got {getattr(args, option)}")
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
         raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
     widths = _widths(args.widths) if args.widths is not None else None
@@ -117,7 +119,7 @@ def _body(argv: Sequence[str] | None) -> int:
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
-                      object_color=args.object_color,
+                      object_color=args.object_color, scale_jitter=args.scale_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200)
     from mrg_pipeline.models.arnet import ARNetConfig
 

@@ -53,6 +53,7 @@ class TrainConfig:
     flip: bool = True
     color_jitter: float = 0.0  # probability per step of a random hue rotation, saturation and brightness change (0: off)
     object_color: float = 0.0  # probability per object and step of its own colour change (0: off)
+    scale_jitter: float = 0.0  # probability per step of resizing the image and its boxes by SCALE_RANGE (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
@@ -147,6 +148,41 @@ def object_color(image: torch.Tensor, instance: torch.Tensor, generator: torch.G
     return out
 
 
+#: Factors of :func:`scale_jitter`, drawn log-uniformly: an object seen 20 % smaller to 25 % larger.
+SCALE_RANGE = (0.8, 1.25)
+
+
+def scale_jitter(image: torch.Tensor, target: dict[str, torch.Tensor], width: int, height: int,
+                 generator: torch.Generator, p: float = 0.5) -> tuple[torch.Tensor, dict[str, torch.Tensor], int, int]:
+    """With probability ``p``, resize an item by a factor ``f`` drawn log-uniformly from
+    :data:`SCALE_RANGE`: the ``(3, h, w)`` image (bilinear, antialiased) to ``(round(f·h),
+    round(f·w))``, a ``parts`` mask with it (nearest), and the boxes, given in inclusive pixel
+    corners of the ``width × height`` frame, by the realised factors ``f_x = w′/w``, ``f_y =
+    h′/h`` about pixel centres (``x′ = (x + ½)·f_x − ½``). Returns ``(image, target, width′,
+    height′)`` with the frame scaled by the same factors, so the model's coordinates stay those
+    of the input at its scale. A whole-frame change of apparent size, as a camera nearer or
+    farther: the held-out (intra) instances are 10–15 % outside the training sizes."""
+    import torch.nn.functional as F
+
+    u = torch.rand(2, generator=generator)
+    if float(u[0]) >= p:
+        return image, target, width, height
+    lo, hi = math.log(SCALE_RANGE[0]), math.log(SCALE_RANGE[1])
+    f = math.exp(lo + (hi - lo) * float(u[1]))
+    h, w = image.shape[-2:]
+    h2, w2 = max(1, round(h * f)), max(1, round(w * f))
+    fx, fy = w2 / w, h2 / h
+    out = F.interpolate(image[None], size=(h2, w2), mode="bilinear", align_corners=False, antialias=True)[0]
+    b = target["boxes"].clone().double()
+    b[:, 0::2] = (b[:, 0::2] + 0.5) * fx - 0.5
+    b[:, 1::2] = (b[:, 1::2] + 0.5) * fy - 0.5
+    scaled = {**target, "boxes": b.to(target["boxes"].dtype)}
+    if "parts" in target:
+        scaled["parts"] = F.interpolate(target["parts"][None, None].float(), size=(h2, w2), mode="nearest")[0, 0].to(
+            target["parts"].dtype)
+    return out.clamp_(0.0, 1.0), scaled, round(width * fx), round(height * fy)
+
+
 def log_path(out: Path) -> Path:
     out = Path(out)
     return out.with_name(out.with_suffix("").name + ".log.jsonl")
@@ -237,8 +273,12 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
             if config.color_jitter:
                 cgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 500_000_000)
                 image = color_jitter(image, cgen, config.color_jitter)
+            width, height = rec.width, rec.height
+            if config.scale_jitter:
+                zgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 900_000_000)
+                image, target, width, height = scale_jitter(image, target, width, height, zgen, config.scale_jitter)
             sgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step)
-            losses = net.forward_train(image.unsqueeze(0).to(device), [target], rec.width, rec.height, sgen, rpn_only)
+            losses = net.forward_train(image.unsqueeze(0).to(device), [target], width, height, sgen, rpn_only)
             opt.zero_grad(set_to_none=True)
             losses["total"].backward()
             if config.grad_clip:
