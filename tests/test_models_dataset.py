@@ -209,9 +209,63 @@ def test_scoopable_containers_get_beds_from_their_own_stream():
                 assert bowl_beads == 0 or 8 <= bowl_beads < 30
 
 
-def test_a_folder_of_another_bed_fraction_is_refused(dataset):
+@pytest.mark.parametrize("name", ["bed_fraction", "look_fraction"])
+def test_a_folder_of_another_variation_is_refused(dataset, name):
     from mrg_pipeline.errors import MrgError
+    from mrg_pipeline.models.dataset_gen import Variations
 
     out, _ = dataset
-    with pytest.raises(MrgError, match="bed-fraction"):
-        generate(out, "train", 3, seed=5, progress=False, bed_fraction=0.5)
+    option = "--" + name.replace("_", "-")
+    with pytest.raises(MrgError, match=option) as e:
+        generate(out, "train", 3, seed=5, progress=False, variations=Variations(**{name: 0.5}))
+    assert "\n" not in str(e.value)
+    with pytest.raises(MrgError, match=f"{option} must be in"):
+        Variations(**{name: 1.5})
+
+
+def test_looks_change_the_surface_of_some_objects_and_nothing_else():
+    """``--look-fraction``: all of one object's parts get one roughness and metallic from the
+    ranges; colours, meshes and the other objects are untouched; the draws are the same per
+    object whether it is changed or not."""
+    from mrg_pipeline.models.dataset_gen import LOOK_METALLIC, LOOK_ROUGHNESS, _jitter_looks
+    from mrg_pipeline.scene.instantiate import instantiate
+    from mrg_pipeline.scene.spec import parse_scene
+
+    data = {"name": "looks", "split": "seen", "seed": 4,
+            "objects": [{"category": c} for c in ("spoon", "bowl", "knife", "apple")],
+            "task": {"relation": "auto", "allowed": ["wipe", "dump", "pour", "contain", "scoop", "cut"]}}
+    scene = instantiate(parse_scene(data, source="test"))
+    assert all(a is b for a, b in zip(_jitter_looks(scene, np.random.default_rng(0), 0.0).objects, scene.objects))
+    changed = _jitter_looks(scene, np.random.default_rng(0), 1.0)
+    def looks(sc):
+        return [[(p.roughness, p.metallic) for p in o.model.parts] for o in sc.objects]
+
+    assert looks(changed) == looks(_jitter_looks(scene, np.random.default_rng(0), 1.0))
+    metals = set()
+    for a, b in zip(scene.objects, changed.objects):
+        assert len({(p.roughness, p.metallic) for p in b.model.parts}) == 1
+        r, m = b.model.parts[0].roughness, b.model.parts[0].metallic
+        assert LOOK_ROUGHNESS[0] <= r <= LOOK_ROUGHNESS[1] and (m == 0.0 or LOOK_METALLIC[0] <= m <= LOOK_METALLIC[1])
+        metals.add(m > 0)
+        for pa, pb in zip(a.model.parts, b.model.parts):
+            assert pa.color_rgba == pb.color_rgba and pa.affordance == pb.affordance
+            assert np.array_equal(pa.vertices, pb.vertices) and np.array_equal(pa.triangles, pb.triangles)
+        assert (a.pose, a.params, a.model.collisions) == (b.pose, b.params, b.model.collisions)
+    assert metals == {True, False}
+    assert changed.triplets == scene.triplets and changed.task == scene.task
+
+
+def test_an_image_with_looks_has_the_same_annotation_and_another_image(dataset):
+    from mrg_pipeline.models.dataset_gen import Variations
+
+    out, _ = dataset
+    saved = json.loads((out / "annotations" / "000001.json").read_text())
+    looks = render_image("train", 1, seed=5, variations=Variations(look_fraction=1.0))
+    ann = json.loads(json.dumps(looks.annotation))
+    assert ann.pop("generator") == {**saved.pop("generator"), "look_fraction": 1.0}
+    saved.pop("sha256")
+    assert ann == saved  # the same scene, poses, boxes and relations
+    rgb = cv2.imread(str(out / saved["files"]["image"]), cv2.IMREAD_COLOR)[:, :, ::-1]
+    assert not np.array_equal(rgb, looks.rgb)
+    instance = cv2.imread(str(out / saved["files"]["instance_mask"]), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(instance, looks.instance)

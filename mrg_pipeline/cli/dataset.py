@@ -28,17 +28,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--bed-fraction", type=float, default=0.0, metavar="F",
                    help="fraction of the empty bowls, pots, pans and woks that hold a bed of 1-3 layers of beads, "
                    "as the suite's scoop targets do (default 0: a few beads at most)")
+    p.add_argument("--look-fraction", type=float, default=0.0, metavar="L",
+                   help="fraction of the objects that get one random surface look (roughness, metallic) in place of "
+                   "their material's; colours and annotations unchanged (not in the paper; default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
 def _body(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
-    from mrg_pipeline.models.dataset_gen import generate
+    from mrg_pipeline.models.dataset_gen import Variations, generate
 
+    variations = Variations(bed_fraction=args.bed_fraction, look_fraction=args.look_fraction)
     t0 = time.perf_counter()
-    index = generate(args.out, args.split, args.images, args.seed, progress=not args.quiet,
-                     bed_fraction=args.bed_fraction)
+    index = generate(args.out, args.split, args.images, args.seed, progress=not args.quiet, variations=variations)
     summary = {k: index[k] for k in ("split", "count", "relationships", "objects", "relations_per_class", "data_hash")}
     summary["rendered_now"] = index["rendered_now"]
     summary["seconds_per_rendered_image"] = round(index["seconds_per_rendered_image"], 3)

@@ -15,7 +15,9 @@ annotation names the same generator), and train and test never share a scene:
   scoop from (bowl, pot, pan, wok) that got no beads hold a bed of 1 to ``SCOOP_LAYERS`` layers
   of beads, as the scoop targets of ``episodes/suites/paper.yaml`` and kitchen-demo do (drawn
   from their own stream, ``default_rng([S, split_id, i, 1])``, so every other draw of the image
-  is the same as with F = 0, and F is recorded in the annotation's ``generator``); random table
+  is the same as with F = 0, and F is recorded in the annotation's ``generator``); with
+  ``--look-fraction L`` (default 0), that fraction of the objects get one random surface look
+  (:class:`Variations`) from a third stream, ``default_rng([S, split_id, i, 2])``; random table
   placement and yaw (``scene.instantiate``). A draw is kept when it places and its GT MRG among
   the *visible* objects has at least one relationship (otherwise the next draw is tried);
 * **camera**: the nominal eye-to-hand pose jittered by up to ±4 cm per axis and ±4°;
@@ -37,7 +39,7 @@ Format of ``DIR`` (schema ``mrg-dataset/1``)::
 An annotation::
 
     {"schema": "mrg-dataset/1", "id": "000012", "split": "train", "library_split": "seen",
-     "generator": {"seed": S, "split_id": 0, "index": 12, "version": GENERATOR_VERSION},  # + "bed_fraction" when set
+     "generator": {"seed": S, "split_id": 0, "index": 12, "version": GENERATOR_VERSION},  # + Variations when set
      "width": 640, "height": 480, "intrinsics": {"fx", "fy", "cx", "cy"},
      "camera_pose": {"p": [x, y, z], "q": [w, x, y, z]},       # world ← camera (OpenCV frame)
      "lighting": {"ambient": [r, g, b], "light_scale": [a, b]},
@@ -60,7 +62,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -81,11 +83,44 @@ _KEEP_ALIVE: list = []  # the last World: freeing every SAPIEN scene makes the n
 ALL_RELATIONS = ["scoop", "pour", "cut", "contain", "wipe", "dump"]
 
 
-def generator_record(seed: int, split: str, index: int, bed_fraction: float = 0.0) -> dict[str, Any]:
-    """What an image was drawn from (its annotation's ``generator``); ``bed_fraction`` only when set."""
+#: Roughness of :class:`Variations`' looks, and the metallic range of the half of them that are metallic.
+LOOK_ROUGHNESS = (0.1, 0.95)
+LOOK_METALLIC = (0.5, 1.0)
+
+
+@dataclass(frozen=True)
+class Variations:
+    """Departures from the default draw of an image, each from its own random stream, so every
+    other draw of the image is the same as without them. Each is recorded, when set, in the
+    annotation's ``generator`` and in ``index.json`` (a folder holds one setting).
+
+    * ``bed_fraction``: the fraction of the empty containers a task can scoop from that hold a
+      bed of 1 to ``SCOOP_LAYERS`` layers of beads, as the suite's scoop targets do;
+    * ``look_fraction``: the fraction of the objects whose parts all get one random surface look
+      in place of their material's: PBR roughness U(:data:`LOOK_ROUGHNESS`), metallic 0 for
+      half of them and U(:data:`LOOK_METALLIC`) for the others. Colour, geometry and every
+      annotation are unchanged. The held-out (intra) instances are other materials (a wooden or
+      plastic spoon where the seen one is steel), and a look learnt with a category is one the
+      held-out instance lacks; this varies it. Not in the paper.
+    """
+
+    bed_fraction: float = 0.0
+    look_fraction: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if not 0.0 <= value <= 1.0:
+                raise MrgError(f"--{name.replace('_', '-')} must be in [0, 1], got {value}")
+
+    def record(self) -> dict[str, float]:
+        """The settings that differ from the default (0), as recorded."""
+        return {name: float(value) for name, value in asdict(self).items() if value}
+
+
+def generator_record(seed: int, split: str, index: int, variations: Variations = Variations()) -> dict[str, Any]:
+    """What an image was drawn from (its annotation's ``generator``); the variations only when set."""
     rec: dict[str, Any] = {"seed": seed, "split_id": SPLIT_IDS[split], "index": index, "version": GENERATOR_VERSION}
-    if bed_fraction:
-        rec["bed_fraction"] = float(bed_fraction)
+    rec.update(variations.record())
     return rec
 
 
@@ -156,6 +191,24 @@ def _add_contents(rng: np.random.Generator, bed_rng: np.random.Generator, data: 
     return out
 
 
+def _jitter_looks(scene, rng: np.random.Generator, fraction: float):
+    """The scene with ``fraction`` of its objects given one random look each (:class:`Variations`);
+    four draws per object in order, whether it is changed or not."""
+    import dataclasses
+
+    objects = []
+    for o in scene.objects:
+        u, rough, metal_u, metal = rng.random(4)
+        if u < fraction:
+            roughness = LOOK_ROUGHNESS[0] + (LOOK_ROUGHNESS[1] - LOOK_ROUGHNESS[0]) * rough
+            metallic = 0.0 if metal_u < 0.5 else LOOK_METALLIC[0] + (LOOK_METALLIC[1] - LOOK_METALLIC[0]) * metal
+            parts = tuple(dataclasses.replace(p, roughness=float(roughness), metallic=float(metallic))
+                          for p in o.model.parts)
+            o = dataclasses.replace(o, model=dataclasses.replace(o.model, parts=parts))
+        objects.append(o)
+    return dataclasses.replace(scene, objects=tuple(objects))
+
+
 def _jitter_lights(world, rng: np.random.Generator) -> dict[str, Any]:
     import sapien
 
@@ -195,8 +248,8 @@ class Rendered:
     parts: np.ndarray
 
 
-def render_image(split: str, index: int, seed: int = 0, bed_fraction: float = 0.0) -> Rendered:
-    """Render image ``index`` of ``split`` (deterministic in ``(seed, split, index, bed_fraction)``)."""
+def render_image(split: str, index: int, seed: int = 0, variations: Variations = Variations()) -> Rendered:
+    """Render image ``index`` of ``split`` (deterministic in ``(seed, split, index, variations)``)."""
     from mrg_pipeline.scene.instantiate import instantiate
     from mrg_pipeline.scene.relations import RULES_VERSION, category_relations
     from mrg_pipeline.scene.spec import parse_scene
@@ -208,17 +261,20 @@ def render_image(split: str, index: int, seed: int = 0, bed_fraction: float = 0.
         raise MrgError(f"unknown dataset split {split!r} (known: {', '.join(SPLIT_IDS)})")
     rng = np.random.default_rng([seed, SPLIT_IDS[split], index])
     bed_rng = np.random.default_rng([seed, SPLIT_IDS[split], index, 1])
+    look_rng = np.random.default_rng([seed, SPLIT_IDS[split], index, 2])
     iid = image_id(index)
     for _ in range(MAX_DRAWS):
         fitted = _instantiate_fitting(_draw_spec(rng, split, f"{split}-{iid}"))
         if fitted is None:
             continue
         data, scene = fitted
-        data = _add_contents(rng, bed_rng, data, scene, bed_fraction)
+        data = _add_contents(rng, bed_rng, data, scene, variations.bed_fraction)
         try:
             scene = instantiate(parse_scene(data, source="dataset"))
         except MrgError:
             continue
+        if variations.look_fraction:
+            scene = _jitter_looks(scene, look_rng, variations.look_fraction)
         cam_pose = layout.camera_pose(rng, JITTER_M, JITTER_DEG)
         world = World(scene, cam_pose)
         _KEEP_ALIVE[:] = [world]  # the renderer recompiles its pipelines when no scene is alive
@@ -247,7 +303,7 @@ def render_image(split: str, index: int, seed: int = 0, bed_fraction: float = 0.
         k = cap.intrinsics
         ann = {
             "schema": SCHEMA, "id": iid, "split": split, "library_split": LIBRARY_SPLIT[split],
-            "generator": generator_record(seed, split, index, bed_fraction),
+            "generator": generator_record(seed, split, index, variations),
             "width": k.width, "height": k.height,
             "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy},
             "camera_pose": {"p": list(cap.camera_pose.p), "q": list(cap.camera_pose.q)},
@@ -282,7 +338,7 @@ def write_image(out: Path, r: Rendered) -> dict[str, Any]:
     return ann
 
 
-def _existing(out: Path, split: str, index: int, seed: int, bed_fraction: float = 0.0) -> dict[str, Any] | None:
+def _existing(out: Path, split: str, index: int, seed: int, variations: Variations = Variations()) -> dict[str, Any] | None:
     path = out / "annotations" / f"{image_id(index)}.json"
     if not path.exists():
         return None
@@ -290,7 +346,7 @@ def _existing(out: Path, split: str, index: int, seed: int, bed_fraction: float 
         ann = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    want = generator_record(seed, split, index, bed_fraction)
+    want = generator_record(seed, split, index, variations)
     if ann.get("schema") != SCHEMA or ann.get("generator") != want:
         return None
     if not all((out / f).exists() for f in ann["files"].values()):
@@ -307,7 +363,7 @@ def data_hash(annotations: list[dict[str, Any]]) -> str:
 
 
 def write_index(out: Path, split: str, seed: int, annotations: list[dict[str, Any]],
-                bed_fraction: float = 0.0) -> dict[str, Any]:
+                variations: Variations = Variations()) -> dict[str, Any]:
     per_class = {r: 0 for r in ALL_RELATIONS}
     for a in annotations:
         for t in a["relations"]:
@@ -319,14 +375,13 @@ def write_index(out: Path, split: str, seed: int, annotations: list[dict[str, An
         "objects": sum(sum(o["visible"] for o in a["objects"]) for a in annotations),
         "data_hash": data_hash(annotations),
     }
-    if bed_fraction:
-        index["bed_fraction"] = float(bed_fraction)
+    index.update(variations.record())
     (out / "index.json").write_text(json.dumps(index, indent=1))
     return index
 
 
 def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool = True,
-             bed_fraction: float = 0.0) -> dict[str, Any]:
+             variations: Variations = Variations()) -> dict[str, Any]:
     """Render (or resume rendering) images ``0 … images−1`` of ``split`` into ``out``; returns the index."""
     from tqdm import tqdm
 
@@ -334,8 +389,6 @@ def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool =
         raise MrgError(f"unknown dataset split {split!r} (known: {', '.join(SPLIT_IDS)})")
     if images < 1:
         raise MrgError(f"--images must be at least 1, got {images}")
-    if not 0.0 <= bed_fraction <= 1.0:
-        raise MrgError(f"--bed-fraction must be in [0, 1], got {bed_fraction}")
     out = Path(out)
     idx_path = out / "index.json"
     if idx_path.exists():
@@ -346,22 +399,23 @@ def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool =
         if old.get("split") not in (None, split) or old.get("seed") not in (None, seed):
             raise MrgError(f"{out} holds the {old.get('split')} split with seed {old.get('seed')}; "
                            f"use another --out for {split} with seed {seed}")
-        if old and float(old.get("bed_fraction", 0.0)) != float(bed_fraction):
-            raise MrgError(f"{out} was rendered with --bed-fraction {old.get('bed_fraction', 0.0)}; "
-                           f"use another --out for --bed-fraction {bed_fraction}")
+        for name, value in asdict(variations).items():
+            if old and float(old.get(name, 0.0)) != float(value):
+                option = "--" + name.replace("_", "-")
+                raise MrgError(f"{out} was rendered with {option} {old.get(name, 0.0)}; use another --out for {option} {value}")
     out.mkdir(parents=True, exist_ok=True)
     anns: list[dict[str, Any]] = []
     rendered_s: list[float] = []
     bar = tqdm(range(images), desc=f"mrg-dataset {split}", unit="img", disable=not progress)
     for i in bar:
-        ann = _existing(out, split, i, seed, bed_fraction)
+        ann = _existing(out, split, i, seed, variations)
         if ann is None:
             t0 = time.perf_counter()
-            ann = write_image(out, render_image(split, i, seed, bed_fraction))
+            ann = write_image(out, render_image(split, i, seed, variations))
             rendered_s.append(time.perf_counter() - t0)
             bar.set_postfix(s_per_img=f"{np.mean(rendered_s):.2f}", rels=len(ann["relations"]))
         anns.append(ann)
-    index = write_index(out, split, seed, anns, bed_fraction)
+    index = write_index(out, split, seed, anns, variations)
     index["rendered_now"] = len(rendered_s)
     index["seconds_per_rendered_image"] = float(np.mean(rendered_s)) if rendered_s else 0.0
     return index
