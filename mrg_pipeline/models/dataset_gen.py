@@ -62,7 +62,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -194,19 +194,17 @@ def _add_contents(rng: np.random.Generator, bed_rng: np.random.Generator, data: 
 def _jitter_looks(scene, rng: np.random.Generator, fraction: float):
     """The scene with ``fraction`` of its objects given one random look each (:class:`Variations`);
     four draws per object in order, whether it is changed or not."""
-    import dataclasses
-
     objects = []
     for o in scene.objects:
         u, rough, metal_u, metal = rng.random(4)
         if u < fraction:
             roughness = LOOK_ROUGHNESS[0] + (LOOK_ROUGHNESS[1] - LOOK_ROUGHNESS[0]) * rough
             metallic = 0.0 if metal_u < 0.5 else LOOK_METALLIC[0] + (LOOK_METALLIC[1] - LOOK_METALLIC[0]) * metal
-            parts = tuple(dataclasses.replace(p, roughness=float(roughness), metallic=float(metallic))
+            parts = tuple(replace(p, roughness=float(roughness), metallic=float(metallic))
                           for p in o.model.parts)
-            o = dataclasses.replace(o, model=dataclasses.replace(o.model, parts=parts))
+            o = replace(o, model=replace(o.model, parts=parts))
         objects.append(o)
-    return dataclasses.replace(scene, objects=tuple(objects))
+    return replace(scene, objects=tuple(objects))
 
 
 def _jitter_lights(world, rng: np.random.Generator) -> dict[str, Any]:
