@@ -237,6 +237,7 @@ def test_looks_change_the_surface_of_some_objects_and_nothing_else():
     scene = instantiate(parse_scene(data, source="test"))
     assert all(a is b for a, b in zip(_jitter_looks(scene, np.random.default_rng(0), 0.0).objects, scene.objects))
     changed = _jitter_looks(scene, np.random.default_rng(0), 1.0)
+
     def looks(sc):
         return [[(p.roughness, p.metallic) for p in o.model.parts] for o in sc.objects]
 

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+import torch.nn.functional as F
 
 from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models import checkpoint as ckpt
@@ -162,8 +163,6 @@ def scale_jitter(image: torch.Tensor, target: dict[str, torch.Tensor], width: in
     height′)`` with the frame scaled by the same factors, so the model's coordinates stay those
     of the input at its scale. A whole-frame change of apparent size, as a camera nearer or
     farther: the held-out (intra) instances are 10–15 % outside the training sizes."""
-    import torch.nn.functional as F
-
     u = torch.rand(2, generator=generator)
     if float(u[0]) >= p:
         return image, target, width, height
