@@ -110,7 +110,12 @@ class Variations:
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
             if not 0.0 <= value <= 1.0:
-                raise MrgError(f"--{name.replace('_', '-')} must be in [0, 1], got {value}")
+                raise MrgError(f"{self.option(name)} must be in [0, 1], got {value}")
+
+    @staticmethod
+    def option(name: str) -> str:
+        """The ``mrg-dataset`` option that sets field ``name`` (``bed_fraction`` → ``--bed-fraction``)."""
+        return "--" + name.replace("_", "-")
 
     def record(self) -> dict[str, float]:
         """The settings that differ from the default (0), as recorded."""
@@ -399,7 +404,7 @@ def generate(out: Path, split: str, images: int, seed: int = 0, progress: bool =
                            f"use another --out for {split} with seed {seed}")
         for name, value in asdict(variations).items():
             if old and float(old.get(name, 0.0)) != float(value):
-                option = "--" + name.replace("_", "-")
+                option = Variations.option(name)
                 raise MrgError(f"{out} was rendered with {option} {old.get(name, 0.0)}; use another --out for {option} {value}")
     out.mkdir(parents=True, exist_ok=True)
     anns: list[dict[str, Any]] = []
