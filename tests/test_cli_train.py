@@ -24,6 +24,9 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     assert seen["cfg"].object_color == 0.0
     assert train_cli.main(argv[:-3] + ["--object-color", "0.5", "--quiet"]) == 0
     assert seen["cfg"].object_color == pytest.approx(0.5)
+    assert seen["cfg"].object_tint == 0.0
+    assert train_cli.main(argv[:-3] + ["--object-tint", "0.5", "--quiet"]) == 0
+    assert seen["cfg"].object_tint == pytest.approx(0.5)
     assert seen["cfg"].scale_jitter == 0.0
     assert train_cli.main(argv[:-3] + ["--scale-jitter", "0.5", "--quiet"]) == 0
     assert seen["cfg"].scale_jitter == pytest.approx(0.5)
@@ -36,7 +39,7 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("option", ["--color-jitter", "--object-color", "--scale-jitter"])
+@pytest.mark.parametrize("option", ["--color-jitter", "--object-color", "--object-tint", "--scale-jitter"])
 @pytest.mark.parametrize("value", ["1.5", "-0.1"])
 def test_a_probability_outside_zero_one_is_a_one_line_error(tmp_path, capsys, option, value):
     assert train_cli.main(["arnet", "--data", str(tmp_path), option, value]) != 0

@@ -223,6 +223,39 @@ def test_object_color_changes_each_object_on_its_own_and_leaves_the_rest():
     assert torch.allclose(g, torch.full((3,), 0.5 * OBJECT_BRIGHTNESS[0]), atol=1e-5)
 
 
+def test_tint_color_has_its_hue_and_luma_one():
+    from mrg_pipeline.models.train import LUMA, tint_color
+
+    luma = torch.tensor(LUMA)
+    for hue, sat in ((0.0, 1.0), (1 / 3, 0.5), (0.55, 0.8), (0.9, 0.0)):
+        c = tint_color(hue, sat)
+        assert float(luma @ c) == pytest.approx(1.0, abs=1e-6)
+        assert float(c.max() - c.min()) / float(c.max()) == pytest.approx(sat, abs=1e-6)  # HSV saturation
+    red, green = tint_color(0.0, 1.0), tint_color(1 / 3, 1.0)
+    assert int(red.argmax()) == 0 and float(red[1]) == float(red[2]) == 0.0
+    assert int(green.argmax()) == 1
+
+
+def test_object_tint_colours_a_grey_object_and_keeps_its_shading():
+    from mrg_pipeline.models.train import LUMA, object_tint
+
+    x = torch.full((3, 6, 8), 0.3)
+    x[:, 1:3, 1:4] = torch.linspace(0.2, 0.4, 3)  # a grey (silver) object with shading along x
+    inst = torch.zeros(6, 8, dtype=torch.uint8)
+    inst[1:3, 1:4] = 1
+    inst[3:5, 4:7] = 2
+    a = object_tint(x, inst, torch.Generator().manual_seed(4), 1.0)
+    assert torch.equal(a, object_tint(x, inst, torch.Generator().manual_seed(4), 1.0))
+    assert torch.equal(a[:, inst == 0], x[:, inst == 0])  # the table and background untouched
+    obj = a[:, 1:3, 1:4].reshape(3, -1)
+    assert float((obj.max(0).values - obj.min(0).values).max()) > 0.01  # no longer grey
+    y = torch.tensor(LUMA) @ obj
+    assert bool((y[1:3] > y[0:2]).all())  # the luma still rises along the shading
+    assert torch.equal(object_tint(x, inst, torch.Generator().manual_seed(4), 0.0), x)
+    only1 = torch.where(inst == 1, inst, torch.zeros_like(inst))  # per-id draws, as object_color's
+    assert torch.equal(object_tint(x, only1, torch.Generator().manual_seed(4), 1.0)[:, inst == 1], a[:, inst == 1])
+
+
 def test_scale_jitter_resizes_the_image_its_parts_and_boxes_together():
     from mrg_pipeline.models.train import SCALE_RANGE, scale_jitter
 

@@ -49,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--object-color", type=float, default=0.0, metavar="P",
                    help="arnet: probability per object and step of its own random hue, saturation and brightness "
                    "change (instance masks; not in the paper; default 0: off)")
+    p.add_argument("--object-tint", type=float, default=0.0, metavar="P",
+                   help="arnet: probability per object and step of a random tint that keeps its luma and colours "
+                   "grey objects too (instance masks; not in the paper; default 0: off)")
     p.add_argument("--scale-jitter", type=float, default=0.0, metavar="P",
                    help="arnet: probability per step of resizing the training image and its boxes by a factor in "
                    "[0.8, 1.25] (not in the paper; default 0: off)")
@@ -93,7 +96,7 @@ def _body(argv: Sequence[str] | None) -> int:
         raise UnknownNameError(f"unknown model {args.model!r} (known: {', '.join(MODELS)})")
     if args.epochs is not None and args.epochs < 1:
         raise MrgError(f"--epochs must be at least 1, got {args.epochs}")
-    for option in ("color_jitter", "object_color", "scale_jitter"):
+    for option in ("color_jitter", "object_color", "object_tint", "scale_jitter"):
         if not 0.0 <= getattr(args, option) <= 1.0:
             raise MrgError(f"--{option.replace('_', '-')} is a probability in [0, 1], got {getattr(args, option)}")
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
@@ -119,7 +122,7 @@ def _body(argv: Sequence[str] | None) -> int:
     out = args.out or Path(f"arnet-{args.variant}.safetensors")
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
-                      object_color=args.object_color, scale_jitter=args.scale_jitter,
+                      object_color=args.object_color, object_tint=args.object_tint, scale_jitter=args.scale_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200)
     from mrg_pipeline.models.arnet import ARNetConfig
 

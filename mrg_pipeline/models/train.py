@@ -54,6 +54,7 @@ class TrainConfig:
     flip: bool = True
     color_jitter: float = 0.0  # probability per step of a random hue rotation, saturation and brightness change (0: off)
     object_color: float = 0.0  # probability per object and step of its own colour change (0: off)
+    object_tint: float = 0.0  # probability per object and step of its own tint, which colours grey objects too (0: off)
     scale_jitter: float = 0.0  # probability per step of resizing the image and its boxes by SCALE_RANGE (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
@@ -149,6 +150,57 @@ def object_color(image: torch.Tensor, instance: torch.Tensor, generator: torch.G
     return out
 
 
+#: Tint strength of :func:`object_tint`, drawn uniformly: the share of an object's colour that is
+#: the tint's (the rest is its own).
+TINT_STRENGTH = (0.5, 1.0)
+#: Rec. 601 luma weights: the luminance ``Y = 0.299 R + 0.587 G + 0.114 B`` a tint keeps.
+LUMA = (0.299, 0.587, 0.114)
+
+
+def tint_color(hue: float, saturation: float) -> torch.Tensor:
+    """The RGB colour of ``hue`` and ``saturation`` in [0, 1] (HSV with value 1), scaled to luma 1:
+    multiplying a pixel's luma by it gives that hue at the pixel's own brightness."""
+    h6 = 6.0 * (hue % 1.0)
+    sector, frac = int(h6) % 6, h6 - int(h6)
+    p, q, t = 1.0 - saturation, 1.0 - saturation * frac, 1.0 - saturation * (1.0 - frac)
+    rgb = [(1.0, t, p), (q, 1.0, p), (p, 1.0, t), (p, q, 1.0), (t, p, 1.0), (1.0, p, q)][sector]
+    c = torch.tensor(rgb)
+    return c / float(torch.dot(c, torch.tensor(LUMA)))
+
+
+def object_tint(image: torch.Tensor, instance: torch.Tensor, generator: torch.Generator, p: float = 0.5) -> torch.Tensor:
+    """Each object of a ``(3, h, w)`` image in [0, 1] (one id > 0 of the ``(h, w)`` ``instance``
+    mask), with probability ``p`` on its own, is tinted: with ``Y`` each pixel's luma
+    (:data:`LUMA`), ``c`` :func:`tint_color` of hue U(0, 1) and saturation U(0, 1), strength
+    ``a`` ~ U(:data:`TINT_STRENGTH`) and brightness ``b`` ~ log-U(:data:`OBJECT_BRIGHTNESS`),
+
+        x' = clamp(b · (a · Y · c + (1 − a) · x), 0, 1).
+
+    :func:`object_color`'s linear map keeps a grey pixel grey (a hue rotation about the grey
+    axis and a saturation change do not move it), so a silver spoon or knife, the only colour of
+    the seen spoons' bowls and knives' blades, only gets darker or lighter; the tint gives it a
+    hue, as the held-out wooden, red and teal instances have, while the luma keeps its shading
+    and the contrast between its parts. Draws are made for every id 1…255 in order, as in
+    :func:`object_color`."""
+    ids = torch.unique(instance)
+    ids = ids[ids > 0]
+    u = torch.rand(256, 5, generator=generator)
+    out = image.clone()
+    luma = torch.tensor(LUMA, dtype=image.dtype)
+    lo, hi = math.log(OBJECT_BRIGHTNESS[0]), math.log(OBJECT_BRIGHTNESS[1])
+    for k in ids.tolist():
+        if float(u[k, 0]) >= p:
+            continue
+        c = tint_color(float(u[k, 1]), float(u[k, 2])).to(image.dtype)
+        a = TINT_STRENGTH[0] + (TINT_STRENGTH[1] - TINT_STRENGTH[0]) * float(u[k, 3])
+        b = math.exp(lo + (hi - lo) * float(u[k, 4]))
+        sel = instance == k
+        x = image[:, sel]
+        y = luma @ x
+        out[:, sel] = (b * (a * c[:, None] * y[None] + (1.0 - a) * x)).clamp_(0.0, 1.0)
+    return out
+
+
 #: Factors of :func:`scale_jitter`, drawn log-uniformly: an object seen 20 % smaller to 25 % larger.
 SCALE_RANGE = (0.8, 1.25)
 
@@ -235,7 +287,7 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
               "images": len(data.records)}
     logp = log_path(out)
     start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, "arnet", "data, variant or settings")
-    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0, instances=config.object_color > 0)
+    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0, instances=config.object_color > 0 or config.object_tint > 0)
     n = len(ds)
     total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
     t_start = time.perf_counter()
@@ -266,9 +318,13 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
             image, target, rec = ds[i]
             if config.flip and flips[pos]:
                 image, target = flip_horizontal(image, target, rec.width)
+            instance = target.pop("instance", None)
             if config.object_color:
                 ogen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 700_000_000)
-                image = object_color(image, target.pop("instance"), ogen, config.object_color)
+                image = object_color(image, instance, ogen, config.object_color)
+            if config.object_tint:
+                tgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 800_000_000)
+                image = object_tint(image, instance, tgen, config.object_tint)
             if config.color_jitter:
                 cgen = torch.Generator().manual_seed(config.seed * 1_000_000 + step + 500_000_000)
                 image = color_jitter(image, cgen, config.color_jitter)
