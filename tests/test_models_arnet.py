@@ -200,13 +200,19 @@ def test_color_jitter_is_deterministic_keeps_range_and_grey_hue():
     assert torch.allclose(grey[0], grey[1], atol=1e-5) and torch.allclose(grey[1], grey[2], atol=1e-5)
 
 
+def _two_objects() -> torch.Tensor:
+    """A 6 × 8 instance mask with objects 1 and 2 on a background of 0."""
+    inst = torch.zeros(6, 8, dtype=torch.uint8)
+    inst[1:3, 1:4] = 1
+    inst[3:5, 4:7] = 2
+    return inst
+
+
 def test_object_color_changes_each_object_on_its_own_and_leaves_the_rest():
     from mrg_pipeline.models.train import OBJECT_BRIGHTNESS, color_matrix, object_color
 
     x = 0.3 + 0.05 * torch.rand(3, 6, 8)  # near grey, so no channel is clamped
-    inst = torch.zeros(6, 8, dtype=torch.uint8)
-    inst[1:3, 1:4] = 1
-    inst[3:5, 4:7] = 2
+    inst = _two_objects()
     a = object_color(x, inst, torch.Generator().manual_seed(3), 1.0)
     assert torch.equal(a, object_color(x, inst, torch.Generator().manual_seed(3), 1.0))
     assert torch.equal(a[:, inst == 0], x[:, inst == 0])  # the table and background untouched
@@ -241,9 +247,7 @@ def test_object_tint_colours_a_grey_object_and_keeps_its_shading():
 
     x = torch.full((3, 6, 8), 0.3)
     x[:, 1:3, 1:4] = torch.linspace(0.2, 0.4, 3)  # a grey (silver) object with shading along x
-    inst = torch.zeros(6, 8, dtype=torch.uint8)
-    inst[1:3, 1:4] = 1
-    inst[3:5, 4:7] = 2
+    inst = _two_objects()
     a = object_tint(x, inst, torch.Generator().manual_seed(4), 1.0)
     assert torch.equal(a, object_tint(x, inst, torch.Generator().manual_seed(4), 1.0))
     assert torch.equal(a[:, inst == 0], x[:, inst == 0])  # the table and background untouched
