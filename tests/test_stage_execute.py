@@ -28,8 +28,8 @@ def _oracle_episode(scene_name: str, out: Path):
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES: dict[str, str] = {}
-#: Outcomes that depend on the machine: the same code and packages give another result on
-#: another CPU (not strict: a pass is reported as XPASS, a failure as XFAIL).
+#: Outcomes that depend on the machine: the same code gives another result on another CPU
+#: (not strict: a pass is reported as XPASS, a failure as XFAIL).
 MACHINE_DEPENDENT: dict[str, str] = {
     "wipe": "relation-wipe removes 60 % of its 20 crumbs on the machines it was tuned on and 40 % on "
             "an AMD EPYC one (2026-12-24, b510697 and later, mujoco 4.1 or 4.2): the threshold is 50 %",
