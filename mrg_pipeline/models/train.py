@@ -32,7 +32,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import torch
 import torch.nn.functional as F
@@ -135,18 +135,34 @@ def object_color(image: torch.Tensor, instance: torch.Tensor, generator: torch.G
     grey object of the scene; this breaks what an object's colour says of its category (the
     held-out instances are other colours and materials), leaving its shape. Draws are made for
     every id 1…255 in order, so an object's change does not depend on which others are seen."""
+    def change(x: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        m = color_matrix((2.0 * float(u[0]) - 1.0) * math.pi, 0.3 + 1.4 * float(u[1]), _brightness(float(u[2])))
+        return m @ x
+
+    return _per_object(image, instance, generator, p, 3, change)
+
+
+def _brightness(u: float) -> float:
+    """The factor at ``u`` in [0, 1] of the log-uniform range :data:`OBJECT_BRIGHTNESS`."""
+    lo, hi = math.log(OBJECT_BRIGHTNESS[0]), math.log(OBJECT_BRIGHTNESS[1])
+    return math.exp(lo + (hi - lo) * u)
+
+
+def _per_object(image: torch.Tensor, instance: torch.Tensor, generator: torch.Generator, p: float, draws: int,
+                change: Callable[[torch.Tensor, torch.Tensor], torch.Tensor]) -> torch.Tensor:
+    """``image`` with each object (one id > 0 of ``instance``), with probability ``p`` on its own,
+    replaced by ``change(its pixels (3, n), its draws (draws,))`` clamped to [0, 1]. ``1 + draws``
+    uniforms are drawn for every id 1…255 in order, so an object's change does not depend on
+    which others are present."""
     ids = torch.unique(instance)
     ids = ids[ids > 0]
-    u = torch.rand(256, 4, generator=generator)
+    u = torch.rand(256, 1 + draws, generator=generator)
     out = image.clone()
-    lo, hi = math.log(OBJECT_BRIGHTNESS[0]), math.log(OBJECT_BRIGHTNESS[1])
     for k in ids.tolist():
         if float(u[k, 0]) >= p:
             continue
-        m = color_matrix((2.0 * float(u[k, 1]) - 1.0) * math.pi, 0.3 + 1.4 * float(u[k, 2]),
-                         math.exp(lo + (hi - lo) * float(u[k, 3])))
         sel = instance == k
-        out[:, sel] = (m @ image[:, sel]).clamp_(0.0, 1.0)
+        out[:, sel] = change(image[:, sel], u[k, 1:]).clamp_(0.0, 1.0)
     return out
 
 
@@ -182,23 +198,14 @@ def object_tint(image: torch.Tensor, instance: torch.Tensor, generator: torch.Ge
     hue, as the held-out wooden, red and teal instances have, while the luma keeps its shading
     and the contrast between its parts. Draws are made for every id 1…255 in order, as in
     :func:`object_color`."""
-    ids = torch.unique(instance)
-    ids = ids[ids > 0]
-    u = torch.rand(256, 5, generator=generator)
-    out = image.clone()
     luma = torch.tensor(LUMA, dtype=image.dtype)
-    lo, hi = math.log(OBJECT_BRIGHTNESS[0]), math.log(OBJECT_BRIGHTNESS[1])
-    for k in ids.tolist():
-        if float(u[k, 0]) >= p:
-            continue
-        c = tint_color(float(u[k, 1]), float(u[k, 2])).to(image.dtype)
-        a = TINT_STRENGTH[0] + (TINT_STRENGTH[1] - TINT_STRENGTH[0]) * float(u[k, 3])
-        b = math.exp(lo + (hi - lo) * float(u[k, 4]))
-        sel = instance == k
-        x = image[:, sel]
-        y = luma @ x
-        out[:, sel] = (b * (a * c[:, None] * y[None] + (1.0 - a) * x)).clamp_(0.0, 1.0)
-    return out
+
+    def change(x: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        c = tint_color(float(u[0]), float(u[1])).to(image.dtype)
+        a = TINT_STRENGTH[0] + (TINT_STRENGTH[1] - TINT_STRENGTH[0]) * float(u[2])
+        return _brightness(float(u[3])) * (a * c[:, None] * (luma @ x)[None] + (1.0 - a) * x)
+
+    return _per_object(image, instance, generator, p, 4, change)
 
 
 #: Factors of :func:`scale_jitter`, drawn log-uniformly: an object seen 20 % smaller to 25 % larger.
