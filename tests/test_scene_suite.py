@@ -1,9 +1,10 @@
 """The paper suite: 3 splits × 15 scenes, 3–7 GT relationships, every task relation per split;
 its validation twin paper-val (3 × 30, no scene shared); the generator reproduces paper.yaml;
-and (slow) every scene of paper instantiates in SAPIEN and settles."""
+the wipe survey is relation-wipe re-drawn; and (slow) every scene of paper instantiates in SAPIEN and settles."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import pytest
@@ -90,3 +91,10 @@ def test_every_paper_scene_settles():
         world = World(instantiate(spec), layout.camera_pose())
         report = world.settle()
         assert report.settled and report.max_motion_m <= 0.001, (spec.name, report)
+
+
+def test_the_wipe_survey_is_relation_wipe_redrawn():
+    survey, scene = load_suite("relation-wipe-seeds"), load_scene("relation-wipe")
+    assert [s.seed for s in survey.scenes] == list(range(8))
+    for s in survey.scenes:  # the same scene but for its name, seed and file
+        assert dataclasses.replace(s, name=scene.name, seed=scene.seed, source=scene.source) == scene

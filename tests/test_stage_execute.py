@@ -28,19 +28,20 @@ def _oracle_episode(scene_name: str, out: Path):
 #: Known manipulation failures of this version (issue 3 is open): strict, so a relation that
 #: starts succeeding fails here until its marker is removed.
 KNOWN_FAILURES: dict[str, str] = {}
-#: Outcomes that depend on the machine: the same code gives another result on another CPU
-#: (not strict: a pass is reported as XPASS, a failure as XFAIL).
-MACHINE_DEPENDENT: dict[str, str] = {
-    "wipe": "relation-wipe removes 60 % of its 20 crumbs on the machines it was tuned on and 40 % on "
-            "an AMD EPYC one (2026-12-24, b510697 and later, mujoco 4.1 or 4.2): the threshold is 50 %",
+#: Outcomes at their threshold: a weak primitive whose result on its test scene differs from
+#: machine to machine (not strict: a pass is reported as XPASS, a failure as XFAIL).
+AT_THRESHOLD: dict[str, str] = {
+    "wipe": "the rigid pad's straight edge rides over crumbs at the plate wall's foot: relation-wipe "
+            "removes 60 % of its crumbs where it was tuned, 40 % on an AMD EPYC machine, and 20-50 % "
+            "(median 40 %) over seeds 0-7 (episodes/suites/relation-wipe-seeds.yaml); the threshold is 50 %",
 }
 
 
 def _marked(relation: str):
     if relation in KNOWN_FAILURES:
         return pytest.param(relation, marks=pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[relation]))
-    if relation in MACHINE_DEPENDENT:
-        return pytest.param(relation, marks=pytest.mark.xfail(strict=False, reason=MACHINE_DEPENDENT[relation]))
+    if relation in AT_THRESHOLD:
+        return pytest.param(relation, marks=pytest.mark.xfail(strict=False, reason=AT_THRESHOLD[relation]))
     return relation
 
 
