@@ -1,6 +1,7 @@
 """The paper suite: 3 splits × 15 scenes, 3–7 GT relationships, every task relation per split;
 its validation twin paper-val (3 × 30, no scene shared); the generator reproduces paper.yaml;
-the wipe survey is relation-wipe re-drawn; and (slow) every scene of paper instantiates in SAPIEN and settles."""
+the wipe survey is relation-wipe re-drawn; and (slow) every scene of paper instantiates in
+SAPIEN and settles."""
 
 from __future__ import annotations
 
