@@ -36,6 +36,11 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     assert seen["model"].widths == (16, 32, 64, 128)
     assert train_cli.main(argv[:-3] + ["--widths", "32,64,128,256", "--quiet"]) == 0
     assert seen["model"].widths == (32, 64, 128, 256)
+    assert seen["cfg"].part_evidence == "" and seen["cfg"].skip_images == 0
+    seg = tmp_path / "affnet-rgb.safetensors"
+    seg.write_bytes(b"")
+    assert train_cli.main(argv[:-3] + ["--part-evidence", str(seg), "--skip-images", "988", "--quiet"]) == 0
+    assert seen["cfg"].part_evidence == str(seg) and seen["cfg"].skip_images == 988
     capsys.readouterr()
 
 
@@ -59,3 +64,10 @@ def test_widths_that_are_not_four_channel_counts_are_a_one_line_error(tmp_path, 
     assert train_cli.main(["arnet", "--data", str(tmp_path), "--widths", value]) != 0
     err = capsys.readouterr().err.strip()
     assert "--widths" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("option,value", [("--part-evidence", "{tmp}/missing.safetensors"), ("--skip-images", "-1")])
+def test_a_missing_part_evidence_segmenter_or_negative_skip_is_a_one_line_error(tmp_path, capsys, option, value):
+    assert train_cli.main(["arnet", "--data", str(tmp_path), option, value.format(tmp=tmp_path)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert option in err and len(err.splitlines()) == 1

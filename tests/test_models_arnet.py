@@ -1,4 +1,5 @@
-"""AR-Net: the Context module, subgraph clustering, triplet NMS, forward passes, training steps and the part loss."""
+"""AR-Net: the Context module, subgraph clustering, triplet NMS, forward passes, training steps, the part loss
+and the part evidence."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import torch.nn.functional as F
 
 from mrg_pipeline.models.arnet import (PART_BACKGROUND_WEIGHT, VARIANTS, ARNet, ARNetConfig, ContextModule, all_pairs,
                                        cluster_subgraphs, triplet_nms)
+from mrg_pipeline.errors import MrgError
 from mrg_pipeline.types import AFFORDANCES, Graph, Relation
 
 
@@ -345,3 +347,32 @@ def test_flip_mirrors_the_part_and_instance_masks_with_the_boxes():
     assert t["parts"][1, 5] == 3 and int(t["parts"].sum()) == 3
     assert torch.equal(t["instance"], t["parts"])
     assert t["boxes"].tolist() == [[4.0, 0.0, 5.0, 1.0]]
+
+
+def test_part_evidence_is_off_by_default_and_speaks_to_the_relation_head_when_on():
+    img, target = _synthetic()
+    assert not hasattr(_tiny("att+ct"), "rel_subject_parts")
+    torch.manual_seed(0)
+    net = ARNet(ARNetConfig(part_evidence=True))
+    x = net.preprocess(img)
+    with pytest.raises(MrgError, match="part evidence"):
+        net.forward_train(x, [target], 640, 480, torch.Generator().manual_seed(0))
+    evidence = torch.softmax(torch.randn(3, len(AFFORDANCES)), dim=1)
+    out = net.forward_train(x, [{**target, "evidence": evidence}], 640, 480, torch.Generator().manual_seed(0))
+    out["relation"].backward()
+    assert net.rel_subject_parts.weight.grad.abs().sum() > 0 and net.rel_object_parts.weight.grad.abs().sum() > 0
+    # at inference the evidence of the detections comes from the attached segmenter
+    with pytest.raises(MrgError, match="no segmenter"):
+        net.build_graph(img)
+    seen = []
+
+    def segmenter(rgb, boxes):
+        seen.append(len(boxes))
+        return torch.full((len(boxes), len(AFFORDANCES)), 1.0 / len(AFFORDANCES))
+
+    net.evidence = segmenter
+    g = net.build_graph(img)
+    assert seen == [len(g.nodes)] and g.edges
+    # other evidence, other relation scores of the same detections
+    net.evidence = lambda rgb, boxes: torch.eye(len(AFFORDANCES))[[AFFORDANCES.index("scoop")] * len(boxes)]
+    assert [e.score for e in net.build_graph(img).edges] != [e.score for e in g.edges]

@@ -62,6 +62,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--part-weight", type=float, default=0.0, metavar="W",
                    help="arnet: weight of an auxiliary affordance-part loss on the backbone's features (training "
                    "only; not in the paper; default 0: off)")
+    p.add_argument("--part-evidence", type=Path, default=None, metavar="AFFNET",
+                   help="arnet: the relation head also reads each object's part evidence from this RGB-only AffNet "
+                   "checkpoint (mrg-train affnet --no-depth; not in the paper; default: none)")
+    p.add_argument("--skip-images", type=int, default=0, metavar="N",
+                   help="arnet: leave out the first N images (those the --part-evidence segmenter was trained on)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
     p.add_argument("--max-images", type=int, default=0, help="use only the first N images; 0 = all")
     p.add_argument("--save-every", type=int, default=None, help="steps between resume states (arnet 200, affnet 100)")
@@ -102,6 +107,10 @@ def _body(argv: Sequence[str] | None) -> int:
     if args.input_scale is not None and not 0.1 <= args.input_scale <= 2.0:
         raise MrgError(f"--input-scale must be in [0.1, 2], got {args.input_scale}")
     widths = _widths(args.widths) if args.widths is not None else None
+    if args.skip_images < 0:
+        raise MrgError(f"--skip-images must be at least 0, got {args.skip_images}")
+    if args.part_evidence is not None and not args.part_evidence.is_file():
+        raise MrgError(f"--part-evidence: no AffNet checkpoint {args.part_evidence}")
     if not 0.0 <= args.part_weight <= 100.0:
         raise MrgError(f"--part-weight must be in [0, 100], got {args.part_weight}")
     import torch
@@ -123,7 +132,8 @@ def _body(argv: Sequence[str] | None) -> int:
     cfg = TrainConfig(epochs=args.epochs or 15, lr=args.lr or 1e-3, seed=args.seed, max_steps=args.max_steps,
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
                       object_color=args.object_color, object_tint=args.object_tint, scale_jitter=args.scale_jitter,
-                      max_images=args.max_images, save_every=args.save_every or 200)
+                      max_images=args.max_images, save_every=args.save_every or 200, skip_images=args.skip_images,
+                      part_evidence=str(args.part_evidence) if args.part_evidence else "")
     from mrg_pipeline.models.arnet import ARNetConfig
 
     mcfg = ARNetConfig(part_weight=args.part_weight)

@@ -120,6 +120,9 @@ class ARNetConfig:
     # weight of the auxiliary affordance-part loss on the backbone (training only; 0: no part head,
     # the paper's AR-Net). Not in the paper: see ARNet.part_loss
     part_weight: float = 0.0
+    # the relation head also reads each object's part evidence, an RGB-only AffNet's mean part
+    # probabilities over its box (not in the paper: see mrg_pipeline.models.part_evidence)
+    part_evidence: bool = False
     rpn: RPNConfig = field(default_factory=RPNConfig)
 
     @property
@@ -293,6 +296,11 @@ class ARNet(nn.Module):
         self.rel_object = nn.Linear(config.obj_dim, config.head_dim)
         self.rel_subgraph = nn.Linear(config.sub_channels, config.head_dim)
         self.rel_cls = nn.Linear(config.head_dim, NUM_RELATIONS + 1)
+        if config.part_evidence:
+            self.rel_subject_parts = nn.Linear(len(AFFORDANCES), config.head_dim)
+            self.rel_object_parts = nn.Linear(len(AFFORDANCES), config.head_dim)
+        #: what gives the part evidence of boxes at inference (part_evidence; set by the loader)
+        self.evidence = None
         self.part_head = nn.Conv2d(c, len(AFFORDANCES), 1) if config.part_weight > 0 else None
 
     # ------------------------------------------------------------------ pieces
@@ -315,8 +323,11 @@ class ARNet(nn.Module):
         return self.sub_conv(x)
 
     def relation_logits(self, reduced: torch.Tensor, boxes: torch.Tensor, obj_feat: torch.Tensor, scores: torch.Tensor,
-                        pairs: torch.Tensor, b: int = 0) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """Logits ``(P, R+1)`` of the ordered ``pairs`` of objects (boxes, features, scores)."""
+                        pairs: torch.Tensor, b: int = 0, evidence: torch.Tensor | None = None
+                        ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Logits ``(P, R+1)`` of the ordered ``pairs`` of objects (boxes, features, scores;
+        with ``part_evidence``, each object's ``evidence`` ``(N, C)`` adds
+        ``W_s p_i + W_o p_j`` to eq. 4's sum)."""
         cfg = self.cfg
         si, oi = pairs[:, 0], pairs[:, 1]
         unions = union_boxes(boxes[si], boxes[oi])
@@ -334,6 +345,10 @@ class ARNet(nn.Module):
         else:
             s_hat = smap.mean(dim=(2, 3))
         h = self.rel_subject(obj_feat)[si] + self.rel_subgraph(s_hat)[assign] + self.rel_object(obj_feat)[oi]
+        if cfg.part_evidence:
+            if evidence is None:
+                raise MrgError("this AR-Net reads part evidence and none was given")
+            h = h + self.rel_subject_parts(evidence)[si] + self.rel_object_parts(evidence)[oi]
         return self.rel_cls(F.relu(h)), extra
 
     # ------------------------------------------------------------------ inference
@@ -362,14 +377,14 @@ class ARNet(nn.Module):
         return feat, reduced, dets
 
     @torch.no_grad()
-    def triplets(self, reduced: torch.Tensor, det: Detections, b: int = 0) -> Triplets:
+    def triplets(self, reduced: torch.Tensor, det: Detections, b: int = 0, evidence: torch.Tensor | None = None) -> Triplets:
         n = len(det.scores)
         dev = det.scores.device
         if n < 2:
             e = torch.zeros(0, dtype=torch.long, device=dev)
             return Triplets(e, e, e, torch.zeros(0, device=dev), torch.zeros(0, device=dev))
         pairs = all_pairs(n, dev)
-        logits, _ = self.relation_logits(reduced, det.rois, det.features, det.scores, pairs, b)
+        logits, _ = self.relation_logits(reduced, det.rois, det.features, det.scores, pairs, b, evidence)
         probs = torch.softmax(logits, dim=1)
         p_rel, r = probs[:, 1:].max(dim=1)
         rel = r + 1
@@ -381,7 +396,12 @@ class ARNet(nn.Module):
     def predict(self, rgb: np.ndarray) -> tuple[Detections, Triplets]:
         h, w = rgb.shape[:2]
         _, reduced, dets = self.detect(self.preprocess(rgb), w, h)
-        return dets[0], self.triplets(reduced, dets[0])
+        evidence = None
+        if self.cfg.part_evidence:
+            if self.evidence is None:
+                raise MrgError("this AR-Net reads part evidence and has no segmenter to give it")
+            evidence = self.evidence(rgb, dets[0].boxes).to(self.device)
+        return dets[0], self.triplets(reduced, dets[0], evidence=evidence)
 
     def build_graph(self, rgb: np.ndarray, checkpoint: str = "", threshold: float = 0.0) -> Graph:
         """The MRG of a frame: one node per kept detection, every triplet left by triplet NMS."""
@@ -396,7 +416,8 @@ class ARNet(nn.Module):
     def forward_train(self, images: torch.Tensor, targets: list[Mapping[str, torch.Tensor]], width: int, height: int,
                       generator: torch.Generator | None = None, rpn_only: bool = False) -> dict[str, torch.Tensor]:
         """Losses of a batch. ``targets[b]``: ``boxes`` (G, 4), ``attributes`` (G, R),
-        ``attribute_valid`` (G,), ``relations`` (G, G, R) multi-hot."""
+        ``attribute_valid`` (G,), ``relations`` (G, G, R) multi-hot (and with part evidence
+        ``evidence`` (G, C): proposals matched to a GT box take its row, the others zeros)."""
         cfg = self.cfg
         feat = self.features(images)
         logits, deltas = self.rpn(feat)
@@ -432,8 +453,15 @@ class ARNet(nn.Module):
                     a_logit = self.attribute(o[valid])
                     a_tgt = t["attributes"].to(feat.device)[matched[valid]]
                     sums["attribute"] = sums["attribute"] + cfg.attribute_weight * F.binary_cross_entropy_with_logits(a_logit, a_tgt)
+            evidence = None
+            if cfg.part_evidence:
+                if "evidence" not in t:
+                    raise MrgError("this AR-Net reads part evidence and the training target has none")
+                ev = t["evidence"].to(feat.device)
+                evidence = torch.where(fg[:, None], ev[matched], torch.zeros((), device=feat.device))
             sums["relation"] = sums["relation"] + cfg.relation_weight * self._relation_loss(
-                reduced, rois, o, torch.sigmoid(obj_logit), matched, fg, t["relations"].to(feat.device), generator, b)
+                reduced, rois, o, torch.sigmoid(obj_logit), matched, fg, t["relations"].to(feat.device), generator, b,
+                evidence)
         losses = {k: v / nb for k, v in sums.items()}
         losses["total"] = sum(losses.values())
         return losses
@@ -476,7 +504,7 @@ class ARNet(nn.Module):
         fg[: len(fg_idx)] = True
         return cand[idx], matched[idx], fg
 
-    def _relation_loss(self, reduced, rois, o, scores, matched, fg, rel_gt, generator, b):
+    def _relation_loss(self, reduced, rois, o, scores, matched, fg, rel_gt, generator, b, evidence=None):
         cfg = self.cfg
         n_fg = int(fg.sum())
         # the objects of the graph: foregrounds first (GT boxes among them), then backgrounds
@@ -502,7 +530,8 @@ class ARNet(nn.Module):
         n_neg = min(len(neg_idx), cfg.rel_pairs - n_pos)
         neg_idx = neg_idx[torch.randperm(len(neg_idx), generator=generator)[:n_neg].to(neg_idx.device)]
         sel = torch.cat([pos_idx, neg_idx])
-        logits, _ = self.relation_logits(reduced, rois[objs], o[objs], scores[objs], pairs[sel], b)
+        logits, _ = self.relation_logits(reduced, rois[objs], o[objs], scores[objs], pairs[sel], b,
+                                         None if evidence is None else evidence[objs])
         return -(target[sel] * F.log_softmax(logits, dim=1)).sum(dim=1).mean()
 
 

@@ -153,8 +153,11 @@ def load_arnet(path: str | Path, device: str | torch.device = "cpu"):
     """``(ARNet in eval mode, metadata)`` of a checkpoint."""
     from mrg_pipeline.models.arnet import ARNet, ARNetConfig
 
+    from mrg_pipeline.models.part_evidence import attach
+
     net, meta = load_model(path, "arnet", ARNetConfig, ARNet,
                            lambda cfg: "AR-Net" if cfg is None else f"AR-Net {cfg.variant}")
+    attach(net, meta, Path(path))
     return net.to(device).eval(), meta
 
 

@@ -125,8 +125,9 @@ class ARNetDataset(torch.utils.data.Dataset):
     """Images at ``scale`` (cached in memory as uint8) with their targets (and part or instance masks)."""
 
     def __init__(self, records: Sequence[ImageRecord], scale: float, cache: bool = True, parts: bool = False,
-                 instances: bool = False):
+                 instances: bool = False, evidence: dict[str, np.ndarray] | None = None):
         self.records = list(records)
+        self.evidence = evidence  # {image id: (G, C)} part evidence of the GT boxes
         self.scale = scale
         self.cache = cache
         self.parts = parts
@@ -185,6 +186,8 @@ class ARNetDataset(torch.utils.data.Dataset):
             target["parts"] = self.part_mask(i)
         if self.instances:
             target["instance"] = self.instance_mask(i)
+        if self.evidence is not None:
+            target["evidence"] = torch.from_numpy(self.evidence[r.id])
         return self.image(i), target, r
 
 

@@ -58,6 +58,9 @@ class TrainConfig:
     scale_jitter: float = 0.0  # probability per step of resizing the image and its boxes by SCALE_RANGE (0: off)
     seed: int = 0
     max_images: int = 0  # 0: all
+    skip_images: int = 0  # leave out the dataset's first N images (those a part-evidence segmenter was trained on)
+    # an RGB-only AffNet checkpoint whose part evidence the relation head reads ("": none, the paper's AR-Net)
+    part_evidence: str = ""
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
     save_every: int = 200
     log_every: int = 10
@@ -282,19 +285,27 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
     if out.suffix != ".safetensors":
         raise MrgError(f"--out must name a .safetensors file, got {out}")
     device = device or default_device()
-    data = load_dataset(data_dir, limit=config.max_images or None)
+    data = load_dataset(data_dir, limit=(config.skip_images + config.max_images) if config.max_images else None)
+    data = dataclasses.replace(data, records=data.records[config.skip_images:])
     if not data.records:
-        raise MrgError(f"{data_dir} holds no images")
-    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant)
+        raise MrgError(f"{data_dir} holds no images" + (f" after the first {config.skip_images}" if config.skip_images else ""))
+    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant, part_evidence=bool(config.part_evidence))
     torch.manual_seed(config.seed)
     net = ARNet(mcfg).to(device)
+    evidence = None
+    if config.part_evidence:
+        from mrg_pipeline.models.part_evidence import PartEvidence, dataset_evidence
+
+        net.evidence = PartEvidence(config.part_evidence)
+        evidence = dataset_evidence(data.records, net.evidence, progress)
     opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), weight_decay=config.weight_decay)
     identity = {k: v for k, v in config.to_dict().items() if k not in RUN_INDEPENDENT}
     run_id = {"variant": variant, "model_config": mcfg.to_dict(), "train_config": identity, "data_hash": data.data_hash,
               "images": len(data.records)}
     logp = log_path(out)
     start_epoch, start_pos, step = start_or_resume(out, run_id, net, opt, restart, "arnet", "data, variant or settings")
-    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0, instances=config.object_color > 0 or config.object_tint > 0)
+    ds = ARNetDataset(data.records, mcfg.input_scale, parts=mcfg.part_weight > 0,
+                      instances=config.object_color > 0 or config.object_tint > 0, evidence=evidence)
     n = len(ds)
     total_steps = config.epochs * n if not config.max_steps else min(config.max_steps, config.epochs * n)
     t_start = time.perf_counter()
@@ -435,5 +446,7 @@ def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metri
     meta = {"variant": variant, "config": net.cfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
             "data": str(data.root), "images": len(data.records), "threshold": tau, "metrics": metrics,
             "device": str(device)}
+    if net.evidence is not None:
+        meta["part_evidence"] = {"path": str(net.evidence.path.resolve()), "sha256": net.evidence.checkpoint}
     meta["sha256"] = ckpt.save_checkpoint(out, net.state_dict(), meta, dtype=torch.float16)
     return meta
