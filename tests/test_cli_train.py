@@ -41,6 +41,7 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     seg.write_bytes(b"")
     assert train_cli.main(argv[:-3] + ["--part-evidence", str(seg), "--skip-images", "988", "--quiet"]) == 0
     assert seen["cfg"].part_evidence == str(seg) and seen["cfg"].skip_images == 988
+    assert seen["cfg"].evidence_stats == "mean+max"
     capsys.readouterr()
 
 

@@ -353,7 +353,7 @@ def test_part_evidence_is_off_by_default_and_speaks_to_the_relation_head_when_on
     img, target = _synthetic()
     assert not hasattr(_tiny("att+ct"), "rel_subject_parts")
     torch.manual_seed(0)
-    net = ARNet(ARNetConfig(part_evidence=True))
+    net = ARNet(ARNetConfig(part_evidence="mean"))
     x = net.preprocess(img)
     with pytest.raises(MrgError, match="part evidence"):
         net.forward_train(x, [target], 640, 480, torch.Generator().manual_seed(0))
@@ -376,3 +376,8 @@ def test_part_evidence_is_off_by_default_and_speaks_to_the_relation_head_when_on
     # other evidence, other relation scores of the same detections
     net.evidence = lambda rgb, boxes: torch.eye(len(AFFORDANCES))[[AFFORDANCES.index("scoop")] * len(boxes)]
     assert [e.score for e in net.build_graph(img).edges] != [e.score for e in g.edges]
+    # mean+max reads twice as many numbers; a config of the first experiments (a bool) is "mean"
+    assert ARNet(ARNetConfig(part_evidence="mean+max")).rel_subject_parts.in_features == 2 * len(AFFORDANCES)
+    assert ARNetConfig.from_dict({**ARNetConfig().to_dict(), "part_evidence": True}).part_evidence == "mean"
+    with pytest.raises(MrgError, match="part_evidence"):
+        ARNetConfig.from_dict({**ARNetConfig().to_dict(), "part_evidence": "median"})

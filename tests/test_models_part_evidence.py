@@ -1,4 +1,4 @@
-"""Part evidence: an RGB-only AffNet's mean part probabilities over boxes, the dataset's GT-box
+"""Part evidence: the mean (and max) of an RGB-only AffNet's part probabilities over boxes, the dataset's GT-box
 evidence, and a checkpoint that names its segmenter (found, refused when it reads depth or is
 another file)."""
 
@@ -25,20 +25,25 @@ def _affnet(path, use_depth: bool = False, seed: int = 0):
     return path
 
 
-def test_evidence_is_a_distribution_over_the_parts_per_box(tmp_path):
-    ev = PartEvidence(_affnet(tmp_path / "rgb.safetensors"))
-    rgb = (np.random.default_rng(0).random((120, 160, 3)) * 255).astype(np.uint8)
-    out = ev(rgb, torch.tensor([[10.0, 5.0, 49.0, 44.0], [60.0, 20.0, 149.0, 109.0]]))
-    assert out.shape == (2, NUM_PART_CLASSES) == (2, len(AFFORDANCES))
-    assert torch.all(out >= 0) and torch.allclose(out.sum(dim=1), torch.ones(2), atol=1e-5)
-    assert ev(rgb, []).shape == (0, NUM_PART_CLASSES)
-    # the mean of the segmenter's own per-pixel probabilities over the box
+def test_evidence_is_the_mean_and_max_of_the_part_probabilities_over_each_box(tmp_path):
     from mrg_pipeline.models.affnet import predict_probabilities
     from mrg_pipeline.types import Box
 
+    path = _affnet(tmp_path / "rgb.safetensors")
+    rgb = (np.random.default_rng(0).random((120, 160, 3)) * 255).astype(np.uint8)
+    boxes = torch.tensor([[10.0, 5.0, 49.0, 44.0], [60.0, 20.0, 149.0, 109.0]])
     src = torch.from_numpy(rgb).permute(2, 0, 1)[None].float() / 255.0
-    p = predict_probabilities(ev.net, src, None, [Box(10, 5, 49, 44)])[0]
-    assert torch.allclose(out[0], torch.from_numpy(p.reshape(p.shape[0], -1).mean(axis=1)).float(), atol=1e-6)
+    q = predict_probabilities(PartEvidence(path).net, src, None, [Box(10, 5, 49, 44)])[0].reshape(NUM_PART_CLASSES, -1)
+    mean = PartEvidence(path, "mean")(rgb, boxes)
+    assert mean.shape == (2, NUM_PART_CLASSES) == (2, len(AFFORDANCES))
+    assert torch.all(mean >= 0) and torch.allclose(mean.sum(dim=1), torch.ones(2), atol=1e-5)
+    assert torch.allclose(mean[0], torch.from_numpy(q.mean(axis=1)).float(), atol=1e-6)
+    both = PartEvidence(path)(rgb, boxes)  # mean+max, the default
+    assert both.shape == (2, 2 * NUM_PART_CLASSES) and torch.allclose(both[:, :NUM_PART_CLASSES], mean)
+    assert torch.allclose(both[0, NUM_PART_CLASSES:], torch.from_numpy(q.max(axis=1)).float(), atol=1e-6)
+    assert PartEvidence(path)(rgb, []).shape == (0, 2 * NUM_PART_CLASSES)
+    with pytest.raises(MrgError, match="statistics"):
+        PartEvidence(path, "median")
 
 
 def test_a_segmenter_that_reads_depth_is_refused(tmp_path):
@@ -54,13 +59,13 @@ def test_dataset_evidence_has_one_row_per_gt_box(tmp_path):
     img = tmp_path / "a.png"
     cv2.imwrite(str(img), np.full((60, 80, 3), 90, np.uint8))
     rec = SimpleNamespace(id="a", image_path=img, boxes=np.array([[1, 2, 30, 40], [40, 10, 70, 50]], np.float32))
-    out = dataset_evidence([rec], PartEvidence(_affnet(tmp_path / "rgb.safetensors")))
+    out = dataset_evidence([rec], PartEvidence(_affnet(tmp_path / "rgb.safetensors"), "mean"))
     assert set(out) == {"a"} and out["a"].shape == (2, NUM_PART_CLASSES) and out["a"].dtype == np.float32
 
 
 def _arnet_with_evidence(tmp_path, seg, sha):
     torch.manual_seed(0)
-    cfg = ARNetConfig(part_evidence=True)
+    cfg = ARNetConfig(part_evidence="mean+max")
     path = tmp_path / "arnet.safetensors"
     meta = {"variant": cfg.variant, "config": cfg.to_dict(), "threshold": 0.5,
             "part_evidence": {"path": seg.name, "sha256": sha}}

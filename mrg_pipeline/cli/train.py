@@ -65,6 +65,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--part-evidence", type=Path, default=None, metavar="AFFNET",
                    help="arnet: the relation head also reads each object's part evidence from this RGB-only AffNet "
                    "checkpoint (mrg-train affnet --no-depth; not in the paper; default: none)")
+    p.add_argument("--evidence-stats", default="mean+max", choices=("mean", "mean+max"),
+                   help="arnet with --part-evidence: the statistics of the part probabilities over a box the "
+                   "relation head reads (default mean+max)")
     p.add_argument("--skip-images", type=int, default=0, metavar="N",
                    help="arnet: leave out the first N images (those the --part-evidence segmenter was trained on)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
@@ -133,7 +136,8 @@ def _body(argv: Sequence[str] | None) -> int:
                       rpn_only_epochs=args.rpn_only_epochs, color_jitter=args.color_jitter,
                       object_color=args.object_color, object_tint=args.object_tint, scale_jitter=args.scale_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200, skip_images=args.skip_images,
-                      part_evidence=str(args.part_evidence) if args.part_evidence else "")
+                      part_evidence=str(args.part_evidence) if args.part_evidence else "",
+                      evidence_stats=args.evidence_stats)
     from mrg_pipeline.models.arnet import ARNetConfig
 
     mcfg = ARNetConfig(part_weight=args.part_weight)

@@ -62,6 +62,8 @@ VARIANTS: tuple[str, ...] = ("base", "att", "ct", "att+ct")
 NUM_RELATIONS = len(Relation)  # R = 6; class 0 of the relation head is "no relation"
 HEAD_WEIGHTS = (10.0, 10.0, 5.0, 5.0)
 BN_STATS = ("image", "running")
+#: The statistics of the part probabilities over a box that ``part_evidence`` may give the relation head.
+EVIDENCE_STATS = ("mean", "mean+max")
 #: :meth:`ARNet.part_loss`: the cross-entropy weight of background pixels (most of a frame)
 PART_BACKGROUND_WEIGHT = 0.25
 
@@ -120,9 +122,10 @@ class ARNetConfig:
     # weight of the auxiliary affordance-part loss on the backbone (training only; 0: no part head,
     # the paper's AR-Net). Not in the paper: see ARNet.part_loss
     part_weight: float = 0.0
-    # the relation head also reads each object's part evidence, an RGB-only AffNet's mean part
-    # probabilities over its box (not in the paper: see mrg_pipeline.models.part_evidence)
-    part_evidence: bool = False
+    # the relation head also reads each object's part evidence, statistics of an RGB-only AffNet's
+    # part probabilities over its box: "" (none, the paper's AR-Net), "mean" or "mean+max" (not in
+    # the paper: see mrg_pipeline.models.part_evidence)
+    part_evidence: str = ""
     rpn: RPNConfig = field(default_factory=RPNConfig)
 
     @property
@@ -145,10 +148,14 @@ class ARNetConfig:
         if "widths" in d:
             d["widths"] = tuple(d["widths"])
         d.setdefault("bn_stats", "running")
+        if isinstance(d.get("part_evidence"), bool):  # written before the statistics were a choice
+            d["part_evidence"] = "mean" if d["part_evidence"] else ""
         if d["bn_stats"] not in BN_STATS:
             raise MrgError(f"AR-Net config has bn_stats {d['bn_stats']!r} (known: {', '.join(BN_STATS)})")
         cfg = ARNetConfig(**d)
         check_variant(cfg.variant)
+        if cfg.part_evidence and cfg.part_evidence not in EVIDENCE_STATS:
+            raise MrgError(f"AR-Net config has part_evidence {cfg.part_evidence!r} (known: {', '.join(EVIDENCE_STATS)})")
         return cfg
 
 
@@ -297,8 +304,10 @@ class ARNet(nn.Module):
         self.rel_subgraph = nn.Linear(config.sub_channels, config.head_dim)
         self.rel_cls = nn.Linear(config.head_dim, NUM_RELATIONS + 1)
         if config.part_evidence:
-            self.rel_subject_parts = nn.Linear(len(AFFORDANCES), config.head_dim)
-            self.rel_object_parts = nn.Linear(len(AFFORDANCES), config.head_dim)
+            from mrg_pipeline.models.part_evidence import evidence_width
+
+            self.rel_subject_parts = nn.Linear(evidence_width(config.part_evidence), config.head_dim)
+            self.rel_object_parts = nn.Linear(evidence_width(config.part_evidence), config.head_dim)
         #: what gives the part evidence of boxes at inference (part_evidence; set by the loader)
         self.evidence = None
         self.part_head = nn.Conv2d(c, len(AFFORDANCES), 1) if config.part_weight > 0 else None

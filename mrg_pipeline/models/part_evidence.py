@@ -1,11 +1,13 @@
 """Part evidence for AR-Net's relation head (``ARNetConfig.part_evidence``; not in the paper).
 
-The evidence of a box is the mean of an RGB-only AffNet segmenter's softmax over the box's
-pixels: a vector ``p ∈ [0, 1]^C`` (C = background + the 8 affordances of
-:data:`~mrg_pipeline.types.AFFORDANCES`, Σ p = 1), the expected fraction of the box that each
-part covers. The relation head adds ``W_s p_subject + W_o p_object`` to its eq. 4 sum, so a
-spoon's bowl that the segmenter finds on a spoon of an unseen colour can speak for ``scoop``
-where the RoI features alone take the spoon for a brush. The segmenter must not read depth:
+The evidence of a box is a statistic of an RGB-only AffNet segmenter's softmax ``q_c(x)`` over
+the box's pixels x, for C = background + the 8 affordances of
+:data:`~mrg_pipeline.types.AFFORDANCES`: ``mean`` gives ``p_c = mean_x q_c(x)`` (Σ p = 1), the
+expected fraction of the box that each part covers; ``mean+max`` appends ``m_c = max_x q_c(x)``,
+whether the part is there at all (a long-handled spoon's bowl is 2 % of its box but its most
+confident pixel says scoop). The relation head adds ``W_s p_subject + W_o p_object`` to its eq. 4
+sum, so a spoon's bowl that the segmenter finds on a spoon of an unseen colour can speak for
+``scoop`` where the RoI features alone take the spoon for a brush. The segmenter must not read depth:
 the MRG stays a function of the RGB image, as issue 4 asks.
 
 Training reads the evidence of each GT box from the same segmenter on the training images
@@ -28,13 +30,21 @@ from mrg_pipeline.types import AFFORDANCES, Box
 NUM_PART_CLASSES = len(AFFORDANCES)
 
 
+def evidence_width(stats: str) -> int:
+    """Length of a box's evidence vector for the statistics ``stats`` (``mean`` or ``mean+max``)."""
+    return NUM_PART_CLASSES * len(stats.split("+"))
+
+
 class PartEvidence:
     """The part evidence of boxes from a loaded RGB-only AffNet segmenter."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, stats: str = "mean+max") -> None:
         from mrg_pipeline.models.affnet import load_affnet
+        from mrg_pipeline.models.arnet import EVIDENCE_STATS
 
-        self.path = Path(path)
+        if stats not in EVIDENCE_STATS:
+            raise MrgError(f"unknown part-evidence statistics {stats!r} (known: {', '.join(EVIDENCE_STATS)})")
+        self.path, self.stats = Path(path), stats
         self.net, self.meta = load_affnet(self.path)
         if self.net.cfg.use_depth:
             raise MrgError(f"{self.path}: part evidence needs an AffNet trained without depth "
@@ -42,20 +52,22 @@ class PartEvidence:
         self.checkpoint = str(self.meta.get("hash", ""))
 
     def __call__(self, rgb: np.ndarray, boxes: torch.Tensor | Sequence[Sequence[float]]) -> torch.Tensor:
-        """``(N, C)`` evidence of ``boxes`` (full-resolution inclusive corners) in the
-        ``(H, W, 3)`` uint8 frame ``rgb``."""
+        """``(N, evidence_width(stats))`` evidence of ``boxes`` (full-resolution inclusive
+        corners) in the ``(H, W, 3)`` uint8 frame ``rgb``."""
         from mrg_pipeline.models.affnet import predict_probabilities
 
         rows = boxes.tolist() if torch.is_tensor(boxes) else [list(b) for b in boxes]
         if not rows:
-            return torch.zeros(0, NUM_PART_CLASSES)
+            return torch.zeros(0, evidence_width(self.stats))
         src = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255.0
         probs = predict_probabilities(self.net, src, None, [Box(*map(float, b)) for b in rows])  # type: ignore[arg-type]
-        return torch.from_numpy(np.stack([p.reshape(p.shape[0], -1).mean(axis=1) for p in probs])).float()
+        flat = [p.reshape(p.shape[0], -1) for p in probs]
+        rows = [np.concatenate([q.mean(axis=1)] + ([q.max(axis=1)] if self.stats == "mean+max" else [])) for q in flat]
+        return torch.from_numpy(np.stack(rows)).float()
 
 
 def dataset_evidence(records: Sequence[Any], evidence: PartEvidence, progress: bool = False) -> dict[str, np.ndarray]:
-    """``{image id: (G, C) float32}``: the evidence of every GT box of ``records``."""
+    """``{image id: (G, width) float32}``: the evidence of every GT box of ``records``."""
     from tqdm import tqdm
 
     from mrg_pipeline.models.data import read_rgb
@@ -83,7 +95,7 @@ def attach(net: Any, meta: dict[str, Any], checkpoint: Path) -> None:
     path = resolve(str(info["path"]), Path(checkpoint))
     if not path.is_file():
         raise MrgError(f"{checkpoint}: its part-evidence segmenter {path} is missing")
-    ev = PartEvidence(path)
+    ev = PartEvidence(path, net.cfg.part_evidence)
     if info.get("sha256") and ev.checkpoint != info["sha256"]:
         raise MrgError(f"{checkpoint}: its part-evidence segmenter {path} is another checkpoint "
                        f"({ev.checkpoint[:19]}…, trained with {str(info['sha256'])[:19]}…)")

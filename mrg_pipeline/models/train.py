@@ -61,6 +61,7 @@ class TrainConfig:
     skip_images: int = 0  # leave out the dataset's first N images (those a part-evidence segmenter was trained on)
     # an RGB-only AffNet checkpoint whose part evidence the relation head reads ("": none, the paper's AR-Net)
     part_evidence: str = ""
+    evidence_stats: str = "mean+max"  # what of the segmenter's part probabilities over a box it reads
     max_steps: int = 0  # 0: no limit (a smoke run stops after this many steps)
     save_every: int = 200
     log_every: int = 10
@@ -289,14 +290,14 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
     data = dataclasses.replace(data, records=data.records[config.skip_images:])
     if not data.records:
         raise MrgError(f"{data_dir} holds no images" + (f" after the first {config.skip_images}" if config.skip_images else ""))
-    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant, part_evidence=bool(config.part_evidence))
+    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant, part_evidence=config.evidence_stats if config.part_evidence else "")
     torch.manual_seed(config.seed)
     net = ARNet(mcfg).to(device)
     evidence = None
     if config.part_evidence:
         from mrg_pipeline.models.part_evidence import PartEvidence, dataset_evidence
 
-        net.evidence = PartEvidence(config.part_evidence)
+        net.evidence = PartEvidence(config.part_evidence, config.evidence_stats)
         evidence = dataset_evidence(data.records, net.evidence, progress)
     opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), weight_decay=config.weight_decay)
     identity = {k: v for k, v in config.to_dict().items() if k not in RUN_INDEPENDENT}
