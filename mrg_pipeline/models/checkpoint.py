@@ -152,7 +152,6 @@ def load_model(path: str | Path, kind: str, config_type: Any, model_type: Any, l
 def load_arnet(path: str | Path, device: str | torch.device = "cpu"):
     """``(ARNet in eval mode, metadata)`` of a checkpoint."""
     from mrg_pipeline.models.arnet import ARNet, ARNetConfig
-
     from mrg_pipeline.models.part_evidence import attach
 
     net, meta = load_model(path, "arnet", ARNetConfig, ARNet,

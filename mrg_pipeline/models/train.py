@@ -289,8 +289,10 @@ def train(data_dir: str | Path, out: str | Path, variant: str = "att+ct", config
     data = load_dataset(data_dir, limit=(config.skip_images + config.max_images) if config.max_images else None)
     data = dataclasses.replace(data, records=data.records[config.skip_images:])
     if not data.records:
-        raise MrgError(f"{data_dir} holds no images" + (f" after the first {config.skip_images}" if config.skip_images else ""))
-    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant, part_evidence=config.evidence_stats if config.part_evidence else "")
+        after = f" after the first {config.skip_images}" if config.skip_images else ""
+        raise MrgError(f"{data_dir} holds no images{after}")
+    mcfg = dataclasses.replace(model_config or ARNetConfig(), variant=variant,
+                               part_evidence=config.evidence_stats if config.part_evidence else "")
     torch.manual_seed(config.seed)
     net = ARNet(mcfg).to(device)
     evidence = None
