@@ -55,6 +55,7 @@ from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models.backbone import Backbone
 from mrg_pipeline.models.ops import (box_iou, clip_boxes, decode_boxes, encode_boxes, intersection_over_first, nms,
                                      roi_align, to_continuous, union_boxes)
+from mrg_pipeline.models.part_evidence import EVIDENCE_STATS, evidence_width
 from mrg_pipeline.models.rpn import RPN, RPNConfig
 from mrg_pipeline.types import AFFORDANCES, Box, Graph, GraphEdge, GraphNode, Relation
 
@@ -62,8 +63,6 @@ VARIANTS: tuple[str, ...] = ("base", "att", "ct", "att+ct")
 NUM_RELATIONS = len(Relation)  # R = 6; class 0 of the relation head is "no relation"
 HEAD_WEIGHTS = (10.0, 10.0, 5.0, 5.0)
 BN_STATS = ("image", "running")
-#: The statistics of the part probabilities over a box that ``part_evidence`` may give the relation head.
-EVIDENCE_STATS = ("mean", "mean+max")
 #: :meth:`ARNet.part_loss`: the cross-entropy weight of background pixels (most of a frame)
 PART_BACKGROUND_WEIGHT = 0.25
 
@@ -304,8 +303,6 @@ class ARNet(nn.Module):
         self.rel_subgraph = nn.Linear(config.sub_channels, config.head_dim)
         self.rel_cls = nn.Linear(config.head_dim, NUM_RELATIONS + 1)
         if config.part_evidence:
-            from mrg_pipeline.models.part_evidence import evidence_width
-
             self.rel_subject_parts = nn.Linear(evidence_width(config.part_evidence), config.head_dim)
             self.rel_object_parts = nn.Linear(evidence_width(config.part_evidence), config.head_dim)
         #: what gives the part evidence of boxes at inference (part_evidence; set by the loader)

@@ -28,6 +28,8 @@ from mrg_pipeline.errors import MrgError
 from mrg_pipeline.types import AFFORDANCES, Box
 
 NUM_PART_CLASSES = len(AFFORDANCES)
+#: The statistics of the part probabilities over a box that the relation head may read.
+EVIDENCE_STATS = ("mean", "mean+max")
 
 
 def evidence_width(stats: str) -> int:
@@ -40,7 +42,6 @@ class PartEvidence:
 
     def __init__(self, path: str | Path, stats: str = "mean+max") -> None:
         from mrg_pipeline.models.affnet import load_affnet
-        from mrg_pipeline.models.arnet import EVIDENCE_STATS
 
         if stats not in EVIDENCE_STATS:
             raise MrgError(f"unknown part-evidence statistics {stats!r} (known: {', '.join(EVIDENCE_STATS)})")
