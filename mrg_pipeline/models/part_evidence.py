@@ -57,14 +57,16 @@ class PartEvidence:
         corners) in the ``(H, W, 3)`` uint8 frame ``rgb``."""
         from mrg_pipeline.models.affnet import predict_probabilities
 
-        rows = boxes.tolist() if torch.is_tensor(boxes) else [list(b) for b in boxes]
-        if not rows:
+        corners = boxes.tolist() if torch.is_tensor(boxes) else [list(b) for b in boxes]
+        if not corners:
             return torch.zeros(0, evidence_width(self.stats))
         src = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255.0
-        probs = predict_probabilities(self.net, src, None, [Box(*map(float, b)) for b in rows])  # type: ignore[arg-type]
-        flat = [p.reshape(p.shape[0], -1) for p in probs]
-        rows = [np.concatenate([q.mean(axis=1)] + ([q.max(axis=1)] if self.stats == "mean+max" else [])) for q in flat]
-        return torch.from_numpy(np.stack(rows)).float()
+        probs = predict_probabilities(self.net, src, None, [Box(*map(float, b)) for b in corners])  # type: ignore[arg-type]
+        stats = []
+        for p in probs:
+            q = p.reshape(p.shape[0], -1)  # (C, pixels of the box)
+            stats.append(np.concatenate([q.mean(axis=1), q.max(axis=1)]) if self.stats == "mean+max" else q.mean(axis=1))
+        return torch.from_numpy(np.stack(stats)).float()
 
 
 def dataset_evidence(records: Sequence[Any], evidence: PartEvidence, progress: bool = False) -> dict[str, np.ndarray]:
