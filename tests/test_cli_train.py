@@ -42,6 +42,9 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     assert train_cli.main(argv[:-3] + ["--part-evidence", str(seg), "--skip-images", "988", "--quiet"]) == 0
     assert seen["cfg"].part_evidence == str(seg) and seen["cfg"].skip_images == 988
     assert seen["cfg"].evidence_stats == "mean+max"
+    assert seen["model"].look_dropout == 0.0
+    assert train_cli.main(argv[:-3] + ["--part-evidence", str(seg), "--look-dropout", "0.3", "--quiet"]) == 0
+    assert seen["model"].look_dropout == pytest.approx(0.3)
     capsys.readouterr()
 
 
@@ -72,3 +75,12 @@ def test_a_missing_part_evidence_segmenter_or_negative_skip_is_a_one_line_error(
     assert train_cli.main(["arnet", "--data", str(tmp_path), option, value.format(tmp=tmp_path)]) != 0
     err = capsys.readouterr().err.strip()
     assert option in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("extra", [["--look-dropout", "0.3"], ["--part-evidence", "{seg}", "--look-dropout", "1"]])
+def test_look_dropout_without_part_evidence_or_not_a_probability_is_a_one_line_error(tmp_path, capsys, extra):
+    seg = tmp_path / "affnet-rgb.safetensors"
+    seg.write_bytes(b"")
+    assert train_cli.main(["arnet", "--data", str(tmp_path)] + [a.format(seg=seg) for a in extra]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "--look-dropout" in err and len(err.splitlines()) == 1

@@ -381,3 +381,35 @@ def test_part_evidence_is_off_by_default_and_speaks_to_the_relation_head_when_on
     assert ARNetConfig.from_dict({**ARNetConfig().to_dict(), "part_evidence": True}).part_evidence == "mean"
     with pytest.raises(MrgError, match="part_evidence"):
         ARNetConfig.from_dict({**ARNetConfig().to_dict(), "part_evidence": "median"})
+
+
+def test_look_dropout_leaves_a_pair_to_its_part_evidence_alone():
+    torch.manual_seed(0)
+    net = ARNet(ARNetConfig(part_evidence="mean", look_dropout=0.5)).eval()
+    img, _ = _synthetic()
+    feat, reduced, dets = net.detect(net.preprocess(img), 640, 480)
+    d = dets[0]
+    pairs = all_pairs(len(d.scores), d.scores.device)
+    evidence = torch.softmax(torch.randn(len(d.scores), len(AFFORDANCES)), dim=1)
+    look = torch.zeros(len(pairs))
+    look[0] = 1.0
+    with torch.no_grad():
+        full, _ = net.relation_logits(reduced, d.rois, d.features, d.scores, pairs, 0, evidence)
+        dropped, _ = net.relation_logits(reduced, d.rois, d.features, d.scores, pairs, 0, evidence, look)
+        # another look (other RoI features and subgraph maps) leaves the dropped pairs as they were
+        other, _ = net.relation_logits(reduced * 2.0 + 1.0, d.rois, d.features.flip(0), d.scores, pairs, 0, evidence,
+                                       look)
+    parts = net.rel_subject_parts(evidence)[pairs[:, 0]] + net.rel_object_parts(evidence)[pairs[:, 1]]
+    assert torch.allclose(dropped[1:], net.rel_cls(F.relu(parts))[1:].detach(), atol=1e-6)
+    assert torch.allclose(dropped[1:], other[1:]) and torch.allclose(dropped[0], full[0])
+    # in training each sampled pair keeps its look with probability 1 - look_dropout
+    net.train()
+    img, target = _synthetic()
+    out = net.forward_train(net.preprocess(img), [{**target, "evidence": torch.softmax(torch.randn(3, len(AFFORDANCES)), 1)}],
+                            640, 480, torch.Generator().manual_seed(0))
+    assert torch.isfinite(out["relation"])
+    # look dropout is only for a head that reads part evidence, and a probability
+    for bad in ({"look_dropout": 0.3}, {"part_evidence": "mean", "look_dropout": 1.0}):
+        with pytest.raises(MrgError, match="look_dropout"):
+            ARNetConfig.from_dict({**ARNetConfig().to_dict(), **bad})
+    assert ARNetConfig.from_dict({k: v for k, v in ARNetConfig().to_dict().items() if k != "look_dropout"}).look_dropout == 0.0

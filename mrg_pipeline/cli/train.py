@@ -68,6 +68,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--evidence-stats", default="mean+max", choices=("mean", "mean+max"),
                    help="arnet with --part-evidence: the statistics of the part probabilities over a box the "
                    "relation head reads (default mean+max)")
+    p.add_argument("--look-dropout", type=float, default=0.0, metavar="P",
+                   help="arnet with --part-evidence: probability per sampled pair that the relation head's look "
+                   "terms are left out, so the part evidence alone must carry the relation (training only; not in "
+                   "the paper; default 0: off)")
     p.add_argument("--skip-images", type=int, default=0, metavar="N",
                    help="arnet: leave out the first N images (those the --part-evidence segmenter was trained on)")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (smoke runs); 0 = no limit")
@@ -114,6 +118,8 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--skip-images must be at least 0, got {args.skip_images}")
     if args.part_evidence is not None and not args.part_evidence.is_file():
         raise MrgError(f"--part-evidence: no AffNet checkpoint {args.part_evidence}")
+    if args.look_dropout and (args.part_evidence is None or not 0.0 < args.look_dropout < 1.0):
+        raise MrgError(f"--look-dropout needs --part-evidence and a probability in (0, 1), got {args.look_dropout}")
     if not 0.0 <= args.part_weight <= 100.0:
         raise MrgError(f"--part-weight must be in [0, 100], got {args.part_weight}")
     import torch
@@ -140,7 +146,7 @@ def _body(argv: Sequence[str] | None) -> int:
                       evidence_stats=args.evidence_stats)
     from mrg_pipeline.models.arnet import ARNetConfig
 
-    mcfg = ARNetConfig(part_weight=args.part_weight)
+    mcfg = ARNetConfig(part_weight=args.part_weight, look_dropout=args.look_dropout)
     if args.input_scale is not None:
         mcfg = dataclasses.replace(mcfg, input_scale=args.input_scale)
     if widths is not None:

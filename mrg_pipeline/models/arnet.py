@@ -125,6 +125,10 @@ class ARNetConfig:
     # part probabilities over its box: "" (none, the paper's AR-Net), "mean" or "mean+max" (not in
     # the paper: see mrg_pipeline.models.part_evidence)
     part_evidence: str = ""
+    # training only, with part evidence: the probability per sampled pair that the relation head's
+    # look terms (both objects' RoI features and the subgraph map) are left out of eq. 4's sum, so
+    # that the part evidence alone must carry the relation (modality dropout; not in the paper)
+    look_dropout: float = 0.0
     rpn: RPNConfig = field(default_factory=RPNConfig)
 
     @property
@@ -155,6 +159,8 @@ class ARNetConfig:
         check_variant(cfg.variant)
         if cfg.part_evidence and cfg.part_evidence not in EVIDENCE_STATS:
             raise MrgError(f"AR-Net config has part_evidence {cfg.part_evidence!r} (known: {', '.join(EVIDENCE_STATS)})")
+        if cfg.look_dropout and not (cfg.part_evidence and 0.0 < cfg.look_dropout < 1.0):
+            raise MrgError(f"AR-Net config has look_dropout {cfg.look_dropout} (needs part evidence and a value in (0, 1))")
         return cfg
 
 
@@ -329,11 +335,13 @@ class ARNet(nn.Module):
         return self.sub_conv(x)
 
     def relation_logits(self, reduced: torch.Tensor, boxes: torch.Tensor, obj_feat: torch.Tensor, scores: torch.Tensor,
-                        pairs: torch.Tensor, b: int = 0, evidence: torch.Tensor | None = None
-                        ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+                        pairs: torch.Tensor, b: int = 0, evidence: torch.Tensor | None = None,
+                        look: torch.Tensor | None = None) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Logits ``(P, R+1)`` of the ordered ``pairs`` of objects (boxes, features, scores;
         with ``part_evidence``, each object's ``evidence`` ``(N, C)`` adds
-        ``W_s p_i + W_o p_j`` to eq. 4's sum)."""
+        ``W_s p_i + W_o p_j`` to eq. 4's sum). ``look`` ``(P,)`` in {0, 1} (training with
+        ``look_dropout``) multiplies eq. 4's look terms: where it is 0 the pair's sum is the part
+        evidence's alone."""
         cfg = self.cfg
         si, oi = pairs[:, 0], pairs[:, 1]
         unions = union_boxes(boxes[si], boxes[oi])
@@ -351,6 +359,8 @@ class ARNet(nn.Module):
         else:
             s_hat = smap.mean(dim=(2, 3))
         h = self.rel_subject(obj_feat)[si] + self.rel_subgraph(s_hat)[assign] + self.rel_object(obj_feat)[oi]
+        if look is not None:
+            h = h * look[:, None]
         if cfg.part_evidence:
             if evidence is None:
                 raise MrgError("this AR-Net reads part evidence and none was given")
@@ -536,8 +546,11 @@ class ARNet(nn.Module):
         n_neg = min(len(neg_idx), cfg.rel_pairs - n_pos)
         neg_idx = neg_idx[torch.randperm(len(neg_idx), generator=generator)[:n_neg].to(neg_idx.device)]
         sel = torch.cat([pos_idx, neg_idx])
+        look = None
+        if cfg.look_dropout > 0:
+            look = (torch.rand(len(sel), generator=generator) >= cfg.look_dropout).float().to(rois.device)
         logits, _ = self.relation_logits(reduced, rois[objs], o[objs], scores[objs], pairs[sel], b,
-                                         None if evidence is None else evidence[objs])
+                                         None if evidence is None else evidence[objs], look)
         return -(target[sel] * F.log_softmax(logits, dim=1)).sum(dim=1).mean()
 
 
