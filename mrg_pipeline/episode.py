@@ -73,11 +73,15 @@ class EpisodeResult:
 
 def method_checkpoints(method) -> dict[str, str]:
     """The checkpoint hashes a loaded method runs with, by model: its own checkpoint under its
-    name (``arnet``: AR-Net's), and the AffNet segmenter's under ``affnet`` when its
+    name (``arnet``: AR-Net's), the segmenter whose part evidence its network reads under
+    ``part_evidence``, and the AffNet segmenter's under ``affnet`` when its
     ``affordance_method`` is ``affnet@<hash>``; empty for the oracle."""
     out: dict[str, str] = {}
     if getattr(method, "checkpoint", ""):
         out[method.name] = str(method.checkpoint)
+    evidence = getattr(getattr(method, "net", None), "evidence", None)
+    if getattr(evidence, "checkpoint", ""):
+        out["part_evidence"] = str(evidence.checkpoint)
     aff = str(getattr(method, "affordance_method", ""))
     if aff.startswith("affnet@"):
         out["affnet"] = aff[len("affnet@"):]

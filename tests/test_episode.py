@@ -141,7 +141,7 @@ class _StubMethod:
         return Graph((), (), method="arnet", checkpoint=self.checkpoint, threshold=0.5)
 
 
-def test_method_checkpoints_name_the_arnet_and_affnet_hashes():
+def test_method_checkpoints_name_the_arnet_part_evidence_and_affnet_hashes():
     import json as _json
 
     from mrg_pipeline.episode import method_checkpoints
@@ -151,8 +151,9 @@ def test_method_checkpoints_name_the_arnet_and_affnet_hashes():
     from mrg_pipeline.models.checkpoint import sidecar
 
     arnet = make_method("arnet")
+    meta = _json.loads(sidecar(default_checkpoint()).read_text())
     assert method_checkpoints(arnet) == {
-        "arnet": _json.loads(sidecar(default_checkpoint()).read_text())["sha256"],
+        "arnet": meta["sha256"], "part_evidence": meta["part_evidence"]["sha256"],
         "affnet": _json.loads(sidecar(affnet_checkpoint()).read_text())["sha256"]}
     assert method_checkpoints(_StubMethod()) == {"arnet": "sha256:aa", "affnet": "sha256:bb"}
 

@@ -4,6 +4,8 @@ the task from the RGB image alone."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -28,6 +30,12 @@ def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
     assert len(meta["data_hash"]) == 64 and meta["images"] >= 988
     for split in ("seen_test", "intra", "inter"):
         assert set(meta["evaluation"][split]) >= {"PR@1", "PR@5", "RR@1", "RR@5"}
+    # its relation head reads part evidence: the RGB-only segmenter ships beside it, by a relative path
+    assert meta["config"]["part_evidence"] == "mean+max"
+    segmenter = path.parent / meta["part_evidence"]["path"]
+    assert not Path(meta["part_evidence"]["path"]).is_absolute() and segmenter.is_file()
+    assert file_hash(segmenter) == meta["part_evidence"]["sha256"]
+    assert load_checkpoint(segmenter, "affnet")[1]["config"]["use_depth"] is False
 
 
 @pytest.mark.parametrize("scene_name", ["kitchen-demo", "relation-pour", "relation-cut"])

@@ -270,3 +270,35 @@ def test_an_image_with_looks_has_the_same_annotation_and_another_image(dataset):
     assert not np.array_equal(rgb, looks.rgb)
     instance = cv2.imread(str(out / saved["files"]["instance_mask"]), cv2.IMREAD_UNCHANGED)
     assert np.array_equal(instance, looks.instance)
+
+
+def test_training_with_part_evidence_names_its_segmenter_relative_to_the_checkpoint(dataset, tmp_path):
+    """``--part-evidence`` with the tint and look dropout on the 3 images: the checkpoint names its
+    segmenter by a path relative to its own folder and its hash, and loads with it."""
+    import torch
+
+    from mrg_pipeline.models.affnet import AffNet, AffNetConfig
+    from mrg_pipeline.models.arnet import ARNetConfig
+    from mrg_pipeline.models.checkpoint import load_arnet, save_checkpoint
+    from mrg_pipeline.models.train import TrainConfig, train
+
+    out, _ = dataset
+    seg = tmp_path / "segmenter" / "rgb.safetensors"
+    seg.parent.mkdir()
+    torch.manual_seed(0)
+    seg_cfg = AffNetConfig(size=32, widths=(8, 8, 16, 16), use_depth=False)
+    save_checkpoint(seg, AffNet(seg_cfg).state_dict(), {"config": seg_cfg.to_dict()}, model="affnet")
+    ckpt = tmp_path / "models" / "a.safetensors"
+    ckpt.parent.mkdir()
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        cfg = TrainConfig(epochs=1, max_steps=2, threshold_images=3, object_tint=1.0, part_evidence=str(seg))
+        meta = train(out, ckpt, "att+ct", cfg, model_config=ARNetConfig(look_dropout=0.3), progress=False,
+                     device=torch.device("cpu"))
+    finally:
+        torch.set_num_threads(before)
+    assert meta["part_evidence"]["path"] == "../segmenter/rgb.safetensors"
+    net, m = load_arnet(ckpt)
+    assert net.evidence.checkpoint == m["part_evidence"]["sha256"]
+    assert net.cfg.part_evidence == "mean+max" and net.cfg.look_dropout == 0.3

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -449,7 +450,8 @@ def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metri
     meta = {"variant": variant, "config": net.cfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
             "data": str(data.root), "images": len(data.records), "threshold": tau, "metrics": metrics,
             "device": str(device)}
-    if net.evidence is not None:
-        meta["part_evidence"] = {"path": str(net.evidence.path.resolve()), "sha256": net.evidence.checkpoint}
+    if net.evidence is not None:  # named relative to the checkpoint's folder, so that the two can ship together
+        rel = os.path.relpath(net.evidence.path.resolve(), Path(out).resolve().parent)
+        meta["part_evidence"] = {"path": rel, "sha256": net.evidence.checkpoint}
     meta["sha256"] = ckpt.save_checkpoint(out, net.state_dict(), meta, dtype=torch.float16)
     return meta
