@@ -11,7 +11,8 @@ import pytest
 
 from mrg_pipeline.methods import make_method
 from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint
-from mrg_pipeline.models.checkpoint import file_hash, load_checkpoint
+from mrg_pipeline.models.arnet import VARIANTS
+from mrg_pipeline.models.checkpoint import file_hash, load_arnet, load_checkpoint
 from mrg_pipeline.scene.instantiate import instantiate
 from mrg_pipeline.scene.spec import load_scene
 from mrg_pipeline.sim import layout
@@ -36,6 +37,14 @@ def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
     assert not Path(meta["part_evidence"]["path"]).is_absolute() and segmenter.is_file()
     assert file_hash(segmenter) == meta["part_evidence"]["sha256"]
     assert load_checkpoint(segmenter, "affnet")[1]["config"]["use_depth"] is False
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_each_variant_ships_a_checkpoint_that_loads_with_its_segmenter(variant):
+    net, meta = load_arnet(default_checkpoint(variant))
+    assert net.cfg.variant == meta["variant"] == variant and net.evidence is not None
+    assert meta["part_evidence"]["sha256"] == load_checkpoint(default_checkpoint(), "arnet")[1]["part_evidence"]["sha256"]
+    assert set(meta["evaluation"]["seen_test"]) >= {"PR@1", "PR@5", "RR@1", "RR@5"}
 
 
 @pytest.mark.parametrize("scene_name", ["kitchen-demo", "relation-pour", "relation-cut"])
