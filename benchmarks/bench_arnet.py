@@ -47,7 +47,7 @@ def _frames(data: Path | None, n: int) -> list[np.ndarray]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=None)
-    ap.add_argument("--checkpoint", type=Path, nargs="*", default=None)
+    ap.add_argument("--checkpoint", type=Path, nargs="*", action="extend", default=None)
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--threads", type=int, nargs="*", default=[1, 2])
