@@ -314,7 +314,7 @@ def test_contents_are_one_patch_not_a_learned_masks_stray_rim_pixels():
     assert 0.02 < both.contents_point[2] < 0.04
 
 
-def test_a_learned_flat_heads_spill_onto_the_table_is_left_out_and_a_dishs_kept():
+def test_a_learned_flat_heads_spill_onto_the_table_is_left_out_and_a_dishs_kept_but_for_its_reach():
     # a fork lying on the table (2 mm a pixel): handle and 12×30-px head seen 3 mm up; a learned
     # mask's "scoop" label spills 2 px past the head all round, onto the table (z = 0)
     a, depth, tool, bowl = _tool_scene()
@@ -341,6 +341,16 @@ def test_a_learned_flat_heads_spill_onto_the_table_is_left_out_and_a_dishs_kept(
     depth[20 + 14:20 + 26, 20 + 60:20 + 90] = 0.990
     dish = affordance_points(Relation.SCOOP, PartMask(box, spill), bowl, _down_capture(depth))
     assert dish.functional_half_width == pytest.approx(0.015, abs=0.0005)  # 15 px × 2 mm / 2
+    # ... but its length and tip on its points above the table: the spill past its tip (2 px,
+    # 4 mm) does not move the tip (kitchen-demo's learned spoon tip was 38 mm out, the GT's 20)
+    clean = affordance_points(Relation.SCOOP, PartMask(box, tool.copy()), bowl, _down_capture(depth))
+    assert dish.functional_half_length == pytest.approx(clean.functional_half_length, abs=1e-9)
+
+    def far_end(pts):  # how far along the grasp axis the head's end lies from the grasp point
+        along = np.array([*pts.grasp_axis[:2], 0.0]) / np.linalg.norm(pts.grasp_axis[:2])
+        return float(np.dot(pts.functional_offset, along)) + pts.functional_tip
+
+    assert far_end(dish) == pytest.approx(far_end(clean), abs=1e-9)
 
 
 def test_a_learned_label_spilt_past_a_scoop_targets_rim_leaves_its_opening():

@@ -71,9 +71,13 @@ points, in the image and in the world, using only the recorded depth and camera 
   onto the table, which put paper-seen-09's fork's tip 4 mm beyond its tines and widened it
   2 mm. A flat head (fork, turner: its points at least that high centre at most
   :data:`FLAT_HEAD_MAX_Z` up) is ≥ 1.2 mm thick to its ground edge, so no point of it lies lower;
-  a dish's outer wall comes down to the table, so a dish keeps all its points: cut the same way,
-  kitchen-demo's learned spoon head narrowed from 12.3 to 11.2 mm in half width, against its GT
-  head's 15.7, and its scoop then hooked the bowl);
+  a dish's outer wall comes down to the table, so a dish keeps all its points for its width and
+  centroid: cut the same way, kitchen-demo's learned spoon head narrowed from 12.3 to 11.2 mm in
+  half width, against its GT head's 15.7, and its scoop then hooked the bowl. A dish's length
+  and tip are measured on its points above the band, :func:`dish_reach`: no GT dish head of the
+  scoop scenes has a point lower, and on the shipped AR-Net's crops the spill past the tip put
+  kitchen-demo's learned tip 38 mm ahead of the head's centroid, against the GT's 20, and its
+  scoop carried no bead (with the reach: 9);
   the held object's footprint centre (its points'
   horizontal bounding-box centre, on the table; for a container its rim's, which a mug's
   handle does not shift) and body radius about it (handle excluded) and rim radius (half its ``pour`` region's
@@ -487,6 +491,20 @@ def flat_head_spill(head: np.ndarray) -> np.ndarray:
     return head[up]
 
 
+def dish_reach(head: np.ndarray) -> np.ndarray:
+    """The points of a dish head (its points at least :data:`BLADE_TABLE_BAND` up centre above
+    :data:`FLAT_HEAD_MAX_Z`) that its length and tip are measured on: those at least that high,
+    when 3 are. No GT dish head on the scoop scenes of ``paper.yaml``, kitchen-demo or
+    relation-scoop has a point lower; a learned ``scoop`` label spilt onto the table round the
+    head has (35–249 of them on the shipped AR-Net's crops), and past the tip they put
+    kitchen-demo's tip 38 mm ahead of the head's centroid against the GT's 20. The head's width
+    and centroid keep every point (module docstring). Any other head: ``head`` itself."""
+    up = head[:, 2] >= BLADE_TABLE_BAND
+    if up.sum() < 3 or head[up, 2].mean() <= FLAT_HEAD_MAX_Z:
+        return head
+    return head[up]
+
+
 def _rim_points(mask: PartMask, capture: Capture) -> np.ndarray:
     """The 3-D points of a mask's ``pour`` (rim) region, cut at depth edges (:func:`depth_connected`)."""
     return _points(mask, depth_connected(mask, mask.labels == AFFORDANCES.index("pour"), capture), capture)
@@ -598,8 +616,9 @@ def affordance_points(
     half_width = float(np.ptp(f_pts @ across) / 2) if len(f_pts) else 0.0
     along = np.array([axis[0], axis[1], 0.0])
     along = along / (np.linalg.norm(along) or 1.0)
-    half_length = float(np.ptp(f_pts @ along) / 2) if len(f_pts) else 0.0
-    tip = float((f_pts @ along).max() - f_pts.mean(axis=0) @ along) if len(f_pts) else 0.0
+    reach = dish_reach(f_pts) if relation is Relation.SCOOP else f_pts
+    half_length = float(np.ptp(reach @ along) / 2) if len(reach) else 0.0
+    tip = float((reach @ along).max() - f_pts.mean(axis=0) @ along) if len(reach) else 0.0
     e_region, e_name = _union(target, EFFECT_PART[relation])
     e_pts = _points(target, depth_connected(target, e_region, capture), capture)
     t_pts = _points(target, target.labels > 0, capture)
