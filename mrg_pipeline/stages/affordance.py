@@ -494,11 +494,8 @@ def flat_head_spill(head: np.ndarray) -> np.ndarray:
 def dish_reach(head: np.ndarray) -> np.ndarray:
     """The points of a dish head (its points at least :data:`BLADE_TABLE_BAND` up centre above
     :data:`FLAT_HEAD_MAX_Z`) that its length and tip are measured on: those at least that high,
-    when 3 are. No GT dish head on the scoop scenes of ``paper.yaml``, kitchen-demo or
-    relation-scoop has a point lower; a learned ``scoop`` label spilt onto the table round the
-    head has (35–249 of them on the shipped AR-Net's crops), and past the tip they put
-    kitchen-demo's tip 38 mm ahead of the head's centroid against the GT's 20. The head's width
-    and centroid keep every point (module docstring). Any other head: ``head`` itself."""
+    when 3 are (a learned label's spill onto the table past the tip, 35–249 points on the shipped
+    AR-Net's crops, none on a GT dish; module docstring). Any other head: ``head`` itself."""
     up = head[:, 2] >= BLADE_TABLE_BAND
     if up.sum() < 3 or head[up, 2].mean() <= FLAT_HEAD_MAX_Z:
         return head
