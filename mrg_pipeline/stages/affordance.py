@@ -485,8 +485,8 @@ def flat_head_spill(head: np.ndarray) -> np.ndarray:
     under :data:`BLADE_TABLE_BAND`, left out of a flat head (its points at least that high centre
     at most :data:`FLAT_HEAD_MAX_Z` up) when more than :data:`HEAD_TABLE_FRACTION` of its points lie
     that low and at least 3 do not; else ``head`` itself (module docstring)."""
-    up = head[:, 2] >= BLADE_TABLE_BAND
-    if up.sum() < 3 or (~up).mean() <= HEAD_TABLE_FRACTION or head[up, 2].mean() > FLAT_HEAD_MAX_Z:
+    up, dish = _above_table(head)
+    if dish is None or dish or (~up).mean() <= HEAD_TABLE_FRACTION:
         return head
     return head[up]
 
@@ -496,10 +496,16 @@ def dish_reach(head: np.ndarray) -> np.ndarray:
     :data:`FLAT_HEAD_MAX_Z`) that its length and tip are measured on: those at least that high,
     when 3 are (a learned label's spill onto the table past the tip, 35–249 points on the shipped
     AR-Net's crops, none on a GT dish; module docstring). Any other head: ``head`` itself."""
+    up, dish = _above_table(head)
+    return head[up] if dish else head
+
+
+def _above_table(head: np.ndarray) -> tuple[np.ndarray, bool | None]:
+    """``(which of a head's points lie at least BLADE_TABLE_BAND up, whether it is a dish)``: a
+    dish when those points centre above :data:`FLAT_HEAD_MAX_Z`, else flat; ``None`` when fewer
+    than 3 of them are up (nothing to tell the table from the head by)."""
     up = head[:, 2] >= BLADE_TABLE_BAND
-    if up.sum() < 3 or head[up, 2].mean() <= FLAT_HEAD_MAX_Z:
-        return head
-    return head[up]
+    return up, (bool(head[up, 2].mean() > FLAT_HEAD_MAX_Z) if up.sum() >= 3 else None)
 
 
 def _rim_points(mask: PartMask, capture: Capture) -> np.ndarray:
