@@ -14,6 +14,10 @@ With several ``--checkpoint`` files each scene is captured once and every checkp
 MRG from the same frame; the per-split table is printed per checkpoint, then a matrix of
 which checkpoint recognises which scene and, per scene, by how many of them. A scene none of
 several trainings recognises is a limit of the model family, not of one training's draw.
+
+With ``--thresholds T1,T2,…`` recognition is also re-decided from the same MRGs at each score
+threshold τ in place of the method's own (the graphs are built once), and TRR per split is
+printed per τ: how much of TRR the threshold, not the ranking, decides.
 """
 
 from __future__ import annotations
@@ -37,7 +41,15 @@ def main(argv: list[str] | None = None) -> int:
                     help="arnet: its checkpoint; dkg: the detector's; as: the AR-Net whose detections give the boxes "
                     "(repeatable: every checkpoint on the same captures)")
     ap.add_argument("--only", default="", help="comma-separated scene names (default: all)")
+    ap.add_argument("--thresholds", default="",
+                    help="comma-separated MRG score thresholds to re-decide recognition at (default: none)")
     args = ap.parse_args(argv)
+    try:
+        taus = [float(t) for t in args.thresholds.split(",") if t.strip()]
+    except ValueError:
+        ap.error(f"--thresholds must be comma-separated numbers, got {args.thresholds!r}")
+
+    import dataclasses
 
     import numpy as np
 
@@ -57,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         specs = [s for s in specs if s.name in keep]
     checkpoints: list[str | None] = list(args.checkpoint or [None])
     hits: list[dict[tuple[str, str], list[bool]]] = [defaultdict(list) for _ in checkpoints]
+    swept: list[dict[float, dict[str, list[bool]]]] = [{t: defaultdict(list) for t in taus} for _ in checkpoints]
     labels = [args.method for _ in checkpoints]
     per_scene: list[tuple[str, list[bool]]] = []
     methods: dict[int, Method] = {}
@@ -79,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
             n_edges = sum(1 for e in graph.edges if e.score >= graph.threshold)
             hits[c][(spec.split, task.relation.label)].append(rec.recognised)
             row.append(rec.recognised)
+            for t in taus:
+                swept[c][t][spec.split].append(recognise(dataclasses.replace(graph, threshold=t), request).recognised)
             score = f"{rec.score:.3f}" if rec.recognised else "  -  "
             tag = f" #{c}" if len(checkpoints) > 1 else ""
             print(f"[{k:2d}/{len(specs)}]{tag} {'ok  ' if rec.recognised else 'miss'} {spec.name:<18} {task.relation.label:<8} "
@@ -87,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
 
     for c, checkpoint in enumerate(checkpoints):
         _print_rates(hits[c], labels[c] + (f"; #{c} {checkpoint}" if len(checkpoints) > 1 else ""))
+        if taus:
+            _print_sweep(swept[c])
     if len(checkpoints) > 1:
         _print_matrix(per_scene, len(checkpoints))
     print(f"total {time.perf_counter() - t0:.0f} s for {len(specs)} scenes")
@@ -113,6 +130,17 @@ def _print_rates(hits: dict[tuple[str, str], list[bool]], label: str) -> None:
     every = [v for rows in hits.values() for v in rows]
     print(f"{'all':<7}" + "".join(f"{cell(sum((hits.get((s, r), []) for s in splits), [])):>24}" for r in rels)
           + f"{cell(every):>26}")
+
+
+def _print_sweep(swept: dict[float, dict[str, list[bool]]]) -> None:
+    """Recognised / scenes per split with recognition re-decided at each threshold τ."""
+    splits = [s for s in ("seen", "intra", "inter") if any(s in v for v in swept.values())]
+    print("\nTRR re-decided at each MRG threshold τ (recognised / scenes)")
+    print(f"{'tau':>7}" + "".join(f"{s:>9}" for s in splits) + f"{'all':>9}")
+    for t, per in sorted(swept.items()):
+        cells = [f"{sum(per[s])}/{len(per[s])}" for s in splits]
+        every = sum((per[s] for s in splits), [])
+        print(f"{t:>7.3f}" + "".join(f"{c:>9}" for c in cells) + f"{sum(every)}/{len(every)}".rjust(9))
 
 
 def _print_matrix(per_scene: list[tuple[str, list[bool]]], n: int) -> None:
