@@ -20,3 +20,13 @@ def demo():
     world.settle()
     cap, gt = capture(world, np.random.default_rng(0))
     return world, cap, gt
+
+
+@pytest.fixture(scope="session")
+def dataset(tmp_path_factory):
+    """Three rendered training images (``mrg-dataset --split train --images 3 --seed 5``): ``(folder, index)``."""
+    from mrg_pipeline.models.dataset_gen import generate
+
+    out = tmp_path_factory.mktemp("ds")
+    index = generate(out, "train", 3, seed=5, progress=False)
+    return out, index

@@ -45,7 +45,21 @@ def test_training_options_reach_the_arnet_training_and_model_configs(tmp_path, m
     assert seen["model"].look_dropout == 0.0
     assert train_cli.main(argv[:-3] + ["--part-evidence", str(seg), "--look-dropout", "0.3", "--quiet"]) == 0
     assert seen["model"].look_dropout == pytest.approx(0.3)
+    assert seen["cfg"].threshold_beta == 2.0  # the MRG threshold maximises F2 on training images by default
+    assert train_cli.main(argv[:-3] + ["--threshold-beta", "1", "--quiet"]) == 0
+    assert seen["cfg"].threshold_beta == 1.0
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["threshold"], "threshold needs --checkpoint"),
+    (["threshold", "--checkpoint", "missing.safetensors"], "threshold needs --checkpoint"),
+    (["arnet", "--threshold-beta", "0"], "--threshold-beta must be in (0, 100]"),
+])
+def test_threshold_refit_and_beta_mistakes_are_one_line_errors(tmp_path, capsys, argv, words):
+    assert train_cli.main(argv + ["--data", str(tmp_path)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert words in err and len(err.splitlines()) == 1
 
 
 @pytest.mark.parametrize("option", ["--color-jitter", "--object-color", "--object-tint", "--scale-jitter"])

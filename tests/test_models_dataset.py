@@ -14,13 +14,6 @@ from mrg_pipeline.scene.relations import RELATION_TABLE, category_relations
 from mrg_pipeline.types import AFFORDANCES
 
 
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("ds")
-    index = generate(out, "train", 3, seed=5, progress=False)
-    return out, index
-
-
 def test_files_and_fields(dataset):
     out, index = dataset
     idx = json.loads((out / "index.json").read_text())

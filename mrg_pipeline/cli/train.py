@@ -1,7 +1,9 @@
-"""``mrg-train arnet|affnet|detector``: train AR-Net (:mod:`mrg_pipeline.models.train`), the affordance
-segmenter AffNet (:mod:`mrg_pipeline.models.affnet_train`) or the DKG baseline's category detector
-(:mod:`mrg_pipeline.models.detector`: AR-Net's frozen detection path + a category head, and the
-knowledge graph of the training GT) on a ``mrg-dataset`` folder."""
+"""``mrg-train arnet|affnet|detector|as|threshold``: train AR-Net (:mod:`mrg_pipeline.models.train`),
+the affordance segmenter AffNet (:mod:`mrg_pipeline.models.affnet_train`) or the DKG baseline's
+category detector (:mod:`mrg_pipeline.models.detector`: AR-Net's frozen detection path + a
+category head, and the knowledge graph of the training GT) on a ``mrg-dataset`` folder; fit the
+AS baseline's MRG threshold (:func:`mrg_pipeline.methods.as_.fit`), or re-fit a trained
+checkpoint's (:mod:`mrg_pipeline.models.threshold`)."""
 
 from __future__ import annotations
 
@@ -13,9 +15,10 @@ from typing import Sequence
 
 from mrg_pipeline.cli._common import run_main
 from mrg_pipeline.errors import MrgError, UnknownNameError
+from mrg_pipeline.models.threshold import THRESHOLD_BETA
 
 PROG = "mrg-train"
-MODELS = ("arnet", "affnet", "detector", "as")
+MODELS = ("arnet", "affnet", "detector", "as", "threshold")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -28,7 +31,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("model", help="arnet (AR-Net), affnet (the affordance segmenter) or detector (the DKG baseline: "
                    "a category head on AR-Net's frozen detection path, plus the knowledge graph of the training GT); as: fit the "
-                   "AS baseline's MRG threshold on training images (writes as.json, default in the shipped checkpoints folder)")
+                   "AS baseline's MRG threshold on training images (writes as.json, default in the shipped checkpoints folder); "
+                   "threshold: re-fit the MRG threshold of the AR-Net or DKG detector --checkpoint on the images it was "
+                   "trained on, rewriting its JSON sidecar (the weights are unchanged)")
     p.add_argument("--variant", default="att+ct", choices=("base", "att", "ct", "att+ct"),
                    help="AR-Net ablation (default att+ct, the paper's AR-Net)")
     p.add_argument("--data", type=Path, required=True, help="training dataset folder (mrg-dataset --split train)")
@@ -87,6 +92,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-data", type=Path, action="append", default=[],
                    help="detector: after training, evaluate on this dataset (repeatable; category accuracy, PR/RR@1,5) "
                    "and record it in the checkpoint's JSON sidecar")
+    p.add_argument("--threshold-beta", type=float, default=THRESHOLD_BETA, metavar="B",
+                   help="arnet, detector, as, threshold: the MRG threshold maximises F_B of relationship detection on "
+                   f"training images (default {THRESHOLD_BETA:g}: recall weighted above precision; 1: F1)")
+    p.add_argument("--checkpoint", type=Path, default=None,
+                   help="threshold: the AR-Net or DKG detector checkpoint whose threshold is re-fitted")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -120,6 +130,10 @@ def _body(argv: Sequence[str] | None) -> int:
         raise MrgError(f"--part-evidence: no AffNet checkpoint {args.part_evidence}")
     if args.look_dropout and (args.part_evidence is None or not 0.0 < args.look_dropout < 1.0):
         raise MrgError(f"--look-dropout needs --part-evidence and a probability in (0, 1), got {args.look_dropout}")
+    if not 0.0 < args.threshold_beta <= 100.0:
+        raise MrgError(f"--threshold-beta must be in (0, 100], got {args.threshold_beta}")
+    if args.model == "threshold" and (args.checkpoint is None or not args.checkpoint.is_file()):
+        raise MrgError(f"threshold needs --checkpoint naming a checkpoint file, got {args.checkpoint}")
     if not 0.0 <= args.part_weight <= 100.0:
         raise MrgError(f"--part-weight must be in [0, 100], got {args.part_weight}")
     import torch
@@ -134,6 +148,8 @@ def _body(argv: Sequence[str] | None) -> int:
         return _detector(args)
     if args.model == "as":
         return _as(args)
+    if args.model == "threshold":
+        return _threshold(args)
     device = default_device() if args.device == "auto" else torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise MrgError("--device cuda asked but no CUDA device is available")
@@ -143,7 +159,7 @@ def _body(argv: Sequence[str] | None) -> int:
                       object_color=args.object_color, object_tint=args.object_tint, scale_jitter=args.scale_jitter,
                       max_images=args.max_images, save_every=args.save_every or 200, skip_images=args.skip_images,
                       part_evidence=str(args.part_evidence) if args.part_evidence else "",
-                      evidence_stats=args.evidence_stats)
+                      evidence_stats=args.evidence_stats, threshold_beta=args.threshold_beta)
     from mrg_pipeline.models.arnet import ARNetConfig
 
     mcfg = ARNetConfig(part_weight=args.part_weight, look_dropout=args.look_dropout)
@@ -189,7 +205,8 @@ def _detector(args: argparse.Namespace) -> int:
     if args.arnet is not None and not args.arnet.is_file():
         raise MrgError(f"--arnet {args.arnet}: no such file")
     out = args.out or Path("dkg-detector.safetensors")
-    cfg = DetectorTrainConfig(epochs=args.epochs or 40, lr=args.lr or 1e-3, seed=args.seed, max_images=args.max_images)
+    cfg = DetectorTrainConfig(epochs=args.epochs or 40, lr=args.lr or 1e-3, seed=args.seed, max_images=args.max_images,
+                              threshold_beta=args.threshold_beta)
     meta = train_detector(args.data, out, args.arnet, cfg, progress=not args.quiet, eval_dirs=args.eval_data)
     m = meta["metrics"]
     print(json.dumps({"checkpoint": str(out), "sha256": meta["sha256"], "threshold": round(meta["threshold"], 4),
@@ -209,9 +226,19 @@ def _as(args: argparse.Namespace) -> int:
     if out.suffix != ".json":
         raise MrgError(f"--out must name a .json file for as, got {out}")
     meta = fit(args.data, out, images=args.max_images or 200, eval_dirs=args.eval_data, arnet_checkpoint=args.arnet,
-               progress=not args.quiet)
+               progress=not args.quiet, beta=args.threshold_beta)
     print(json.dumps({"out": str(out), "threshold": round(meta["threshold"], 4), "fit": meta["threshold_fit"],
                       "evaluation": {k: {c: v.get(c) for c in ("RR@1", "RR@5")} for k, v in meta.get("evaluation", {}).items()}}))
+    return 0
+
+
+def _threshold(args: argparse.Namespace) -> int:
+    from mrg_pipeline.models.threshold import refit
+
+    before, meta = refit(args.checkpoint, args.data, args.threshold_beta, progress=not args.quiet)
+    print(json.dumps({"checkpoint": str(args.checkpoint), "threshold": round(meta["threshold"], 4),
+                      "previous_threshold": None if before is None else round(before, 4),
+                      "fit": meta["metrics"]["threshold_fit"]}))
     return 0
 
 

@@ -35,8 +35,8 @@ except their parts. Here:
    fraction of the subject's segmented (non-background) pixels in its relation part, ``f_o`` the
    fraction of the object's in its compatible part. Triplet NMS as AR-Net's.
 5. **Threshold**: as for AR-Net and DKG, the MRG (the edges task recognition uses) is the edges
-   scoring at least τ, chosen on training images (F1 of relationship detection,
-   :func:`mrg_pipeline.models.eval.choose_threshold`) by ``mrg-train as --data DIR`` and stored in
+   scoring at least τ, chosen on training images (F_β of relationship detection, β = 2,
+   :func:`mrg_pipeline.models.threshold.choose_threshold`) by ``mrg-train as --data DIR`` and stored in
    ``models/checkpoints/as.json`` with the hashes of the AR-Net and AffNet checkpoints it was
    fitted with. When that file is absent, or was fitted with other checkpoints, τ = 0 (every
    edge the rule gives is in the MRG) and :attr:`ASMethod.threshold_source` says so.
@@ -191,20 +191,24 @@ def _records_graphs(method: "ASMethod", records, progress: bool, desc: str):
 
 
 def fit(data_dir: str | Path, out: str | Path = SIDECAR, images: int = 200, eval_dirs: Sequence[str | Path] = (),
-        arnet_checkpoint: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
-    """Choose τ on the first ``images`` training images and write ``out`` (JSON); with ``eval_dirs``,
-    also Table II (PR/RR@1,5) on each dataset."""
+        arnet_checkpoint: str | Path | None = None, progress: bool = True,
+        beta: float | None = None) -> dict[str, Any]:
+    """Choose τ (F_β, default β :data:`~mrg_pipeline.models.threshold.THRESHOLD_BETA`) on the first
+    ``images`` training images and write ``out`` (JSON); with ``eval_dirs``, also Table II
+    (PR/RR@1,5) on each dataset."""
     import time
 
     from mrg_pipeline.models.checkpoint import _atomic_json
     from mrg_pipeline.models.data import load_dataset
-    from mrg_pipeline.models.eval import choose_threshold, table_metrics
+    from mrg_pipeline.models.eval import table_metrics
+    from mrg_pipeline.models.threshold import THRESHOLD_BETA, choose_threshold
 
+    beta = THRESHOLD_BETA if beta is None else beta
     data = load_dataset(data_dir, limit=images or None)
     method = ASMethod(arnet_checkpoint)
     t0 = time.perf_counter()
     fitted = _records_graphs(method, data.records, progress, "as threshold")
-    tau, prf = choose_threshold(fitted)
+    tau, prf = choose_threshold(fitted, beta=beta)
     meta: dict[str, Any] = {"schema": SCHEMA, "threshold": tau, "threshold_fit": prf, "images": len(data.records),
                             "data": str(data_dir), "data_hash": data.data_hash, "arnet_sha256": method.checkpoint,
                             "affnet_sha256": method.affordance_checkpoint, "train_subset": table_metrics(fitted),

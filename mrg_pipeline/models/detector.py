@@ -18,8 +18,8 @@ path; each kept detection whose refined box has IoU ≥ 0.5 with a GT box is a s
 with that object's category, and so is each GT box itself (its features read at the GT box).
 The cached features train the head (Adam, cross-entropy, a few dozen epochs): minutes on one
 CPU thread. The knowledge graph (:mod:`mrg_pipeline.models.kg`) is counted from the same
-training GT, and the MRG threshold τ is chosen as AR-Net's (F1 of relationship detection on
-training images, :func:`mrg_pipeline.models.eval.choose_threshold`).
+training GT, and the MRG threshold τ is chosen as AR-Net's (F_β of relationship detection on
+training images, :func:`mrg_pipeline.models.threshold.choose_threshold`).
 
 **The MRG** (:meth:`CategoryDetector.build_graph`): the detections are AR-Net's (same NMS, same
 minimum score, at most ``max_objects``); each gets its top-1 category ``ĉ_i`` with probability
@@ -53,6 +53,7 @@ from torch import nn
 from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models.arnet import (HEAD_WEIGHTS, ARNetConfig, add_detection_path, checked_fields, image_tensor,
                                        triplet_nms)
+from mrg_pipeline.models.threshold import THRESHOLD_BETA
 from mrg_pipeline.models.kg import KnowledgeGraph
 from mrg_pipeline.models.ops import box_iou, clip_boxes, decode_boxes, nms, roi_align, to_continuous
 from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
@@ -256,6 +257,7 @@ class DetectorTrainConfig:
     flip: bool = True
     match_iou: float = 0.5
     threshold_images: int = 200
+    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (eval.choose_threshold)
     max_images: int = 0
 
     def to_dict(self) -> dict[str, Any]:
@@ -394,7 +396,8 @@ def train_detector(data_dir: str | Path, out: str | Path, arnet_checkpoint: str 
     from mrg_pipeline.methods.arnet import default_checkpoint as arnet_default
     from mrg_pipeline.models import checkpoint as ckpt
     from mrg_pipeline.models.data import load_dataset
-    from mrg_pipeline.models.eval import choose_threshold, table_metrics
+    from mrg_pipeline.models.eval import table_metrics
+    from mrg_pipeline.models.threshold import choose_threshold
     from mrg_pipeline.models.kg import kg_from_records
     from mrg_pipeline.models.train import log_path
     from mrg_pipeline.scoring.matching import image_from_graphs
@@ -435,7 +438,7 @@ def train_detector(data_dir: str | Path, out: str | Path, arnet_checkpoint: str 
                 probs = torch.softmax(net.cls_head(inputs), dim=1)
                 g = dkg_graph(boxes, scores, probs, cats, kg, acfg.triplet_nms_iou)
                 images.append(image_from_graphs(r.gt_graph(), g))
-        tau, prf = choose_threshold(images)
+        tau, prf = choose_threshold(images, beta=config.threshold_beta)
         net.threshold = tau
         train_s = time.perf_counter() - t0
         _log(logf, {"phase": "done", "seconds": train_s, "threshold": tau, **prf})

@@ -8,7 +8,8 @@ averaged over images), each with its ceiling ``max@k``. No graph constraint beyo
 own top-1 relation per pair (``per_pair=None``).
 
 :func:`choose_threshold` picks the score threshold τ that forms the MRG (the edges an episode's
-task recognition uses): the τ maximising F1 of relationship detection over training images,
+task recognition uses): the τ maximising F_β (β = 2 by default) of relationship detection over
+training images,
 where a triplet is a true positive when the greedy matching over *all* of the image's triplets
 matches it.
 """
@@ -21,8 +22,8 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from mrg_pipeline.models.data import ImageRecord, read_rgb
-from mrg_pipeline.scoring.matching import (ImageRelations, image_averaged_recall, image_from_graphs, match_image,
-                                           recall_at_k, recall_ceiling, top_k)
+from mrg_pipeline.scoring.matching import (ImageRelations, image_averaged_recall, image_from_graphs, recall_at_k,
+                                           recall_ceiling)
 
 TABLE_COLUMNS = ("PR@1", "PR@5", "RR@1", "RR@5")
 #: The protocol's ceilings at k = 1, 5 (the best any method can reach on the set)
@@ -77,31 +78,6 @@ def evaluate(net, records: Sequence[ImageRecord], progress: bool = False, desc: 
     res = table_metrics(images, average=average)
     res["ms_per_image_median"] = 1000.0 * float(np.median(times)) if times else None
     return res
-
-
-def choose_threshold(images: Sequence[ImageRelations], iou_threshold: float = 0.5) -> tuple[float, dict[str, float]]:
-    """τ maximising relationship-detection F1 over ``images``; ``(τ, {precision, recall, f1})``."""
-    scored: list[tuple[float, bool]] = []
-    n_gt = 0
-    for im in images:
-        n_gt += len(im.gt)
-        if not im.predictions:
-            continue
-        ranked = top_k(im.predictions, len(im.predictions))
-        matches = match_image(im.gt, ranked, iou_threshold)
-        scored += [(p.score, m is not None) for p, m in zip(ranked, matches)]
-    if not scored or n_gt == 0:
-        return 0.5, {"precision": 0.0, "recall": 0.0, "f1": 0.0}
-    scored.sort(key=lambda t: -t[0])
-    scores = np.array([s for s, _ in scored])
-    tp = np.cumsum([m for _, m in scored])
-    n = np.arange(1, len(scored) + 1)
-    prec, rec = tp / n, tp / n_gt
-    f1 = np.where(prec + rec > 0, 2 * prec * rec / np.maximum(prec + rec, 1e-12), 0.0)
-    best = int(np.argmax(f1))
-    # the threshold halfway to the next lower score, so that the best prefix is exactly kept
-    tau = float(scores[best] if best + 1 == len(scores) else 0.5 * (scores[best] + scores[best + 1]))
-    return tau, {"precision": float(prec[best]), "recall": float(rec[best]), "f1": float(f1[best])}
 
 
 def format_table(rows: Sequence[tuple[str, dict]], title: str = "") -> str:

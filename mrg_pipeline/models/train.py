@@ -21,7 +21,7 @@ Files, beside ``--out NAME.safetensors``:
   per epoch;
 * ``NAME.safetensors`` + ``NAME.json`` — the final model (float16 weights, a few MB), with its
   config, training config, data hash, the MRG threshold τ chosen on training images
-  (:func:`mrg_pipeline.models.eval.choose_threshold`) and training metrics.
+  (:func:`mrg_pipeline.models.threshold.choose_threshold`) and training metrics.
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models import checkpoint as ckpt
 from mrg_pipeline.models.arnet import ARNet, ARNetConfig, check_variant
 from mrg_pipeline.models.data import ARNetDataset, flip_horizontal, load_dataset
+from mrg_pipeline.models.threshold import THRESHOLD_BETA
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,7 @@ class TrainConfig:
     save_every: int = 200
     log_every: int = 10
     threshold_images: int = 100
+    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (eval.choose_threshold)
     grad_clip: float = 10.0
     bn_recalibrate: bool = True  # re-estimate the backbone's BatchNorm statistics on the clean training images at the end
 
@@ -75,7 +77,7 @@ class TrainConfig:
 
 
 #: Settings that may change between a run and its resumption.
-RUN_INDEPENDENT = ("max_steps", "save_every", "log_every", "threshold_images")
+RUN_INDEPENDENT = ("max_steps", "save_every", "log_every", "threshold_images", "threshold_beta")
 
 
 def default_device() -> torch.device:
@@ -434,7 +436,8 @@ def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metri
     statistics re-estimated on the clean training images (``bn_recalibrate``), the MRG
     threshold τ fitted on ``threshold_images`` training images, and the checkpoint written
     with its sidecar; returns the metadata."""
-    from mrg_pipeline.models.eval import choose_threshold, predict_images, table_metrics
+    from mrg_pipeline.models.eval import predict_images, table_metrics
+    from mrg_pipeline.models.threshold import choose_threshold
 
     net.load_state_dict({k: (v.half().float() if v.is_floating_point() else v) for k, v in net.state_dict().items()})
     metrics = dict(metrics)
@@ -444,7 +447,7 @@ def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metri
     net.eval()
     sub = data.records[: config.threshold_images]
     images, times = predict_images(net, sub, progress, desc="threshold")
-    tau, prf = choose_threshold(images)
+    tau, prf = choose_threshold(images, beta=config.threshold_beta)
     metrics.update({"train_subset": table_metrics(images), "threshold_fit": prf,
                     "cpu_ms_per_image_median": 1000.0 * sorted(times)[len(times) // 2] if times else None})
     meta = {"variant": variant, "config": net.cfg.to_dict(), "training": config.to_dict(), "data_hash": data.data_hash,
