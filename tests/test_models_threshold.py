@@ -101,6 +101,25 @@ def test_refit_gives_the_runs_threshold_back_and_rewrites_only_the_threshold(dat
     after = json.loads(ckpt.with_suffix(".json").read_text())
     assert {k for k in sidecar if sidecar[k] != after[k]} <= {"threshold", "training", "metrics"}
     assert {k for k in sidecar["training"] if sidecar["training"][k] != after["training"][k]} == {"threshold_beta"}
+    assert "threshold_data" not in after["metrics"]
+
+
+def test_refit_on_other_data_records_what_it_was_fitted_on(dataset, tmp_path):
+    import shutil
+
+    from mrg_pipeline.models.threshold import refit
+
+    ckpt = tmp_path / "a.safetensors"
+    _tiny_arnet(dataset, ckpt, beta=1.0)
+    copy = tmp_path / "rerendered"
+    shutil.copytree(dataset[0], copy)
+    index = json.loads((copy / "index.json").read_text())
+    index["data_hash"] = "f" * 64  # as another machine's pixels would give
+    (copy / "index.json").write_text(json.dumps(index))
+    _, meta = refit(ckpt, copy, beta=1.0, other_data=True)
+    assert meta["metrics"]["threshold_data"] == {"data": str(copy), "data_hash": "f" * 64, "images": 3}
+    _, meta = refit(ckpt, dataset[0], beta=1.0)
+    assert "threshold_data" not in meta["metrics"]
 
 
 def test_refit_refuses_other_data_and_checkpoints_without_a_threshold_in_one_line(dataset, tmp_path):
@@ -117,7 +136,7 @@ def test_refit_refuses_other_data_and_checkpoints_without_a_threshold_in_one_lin
                                                   "data_hash": "0" * 64}))
     with pytest.raises(MrgError, match="data hash 000000000000") as e:
         refit(ckpt, other, beta=2.0)
-    assert "\n" not in str(e.value)
+    assert "\n" not in str(e.value) and "--other-data" in str(e.value)
     seg = tmp_path / "seg.safetensors"
     cfg = AffNetConfig(size=32, widths=(8, 8, 16, 16))
     save_checkpoint(seg, AffNet(cfg).state_dict(), {"config": cfg.to_dict()}, model="affnet")

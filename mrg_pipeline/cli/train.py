@@ -97,6 +97,9 @@ def _parser() -> argparse.ArgumentParser:
                    f"training images (default {THRESHOLD_BETA:g}: recall weighted above precision; 1: F1)")
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="threshold: the AR-Net or DKG detector checkpoint whose threshold is re-fitted")
+    p.add_argument("--other-data", action="store_true",
+                   help="threshold: fit on --data although its data hash is not the training run's (e.g. the same "
+                   "scenes rendered on another machine); the sidecar records the hash it was fitted on")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -235,7 +238,8 @@ def _as(args: argparse.Namespace) -> int:
 def _threshold(args: argparse.Namespace) -> int:
     from mrg_pipeline.models.threshold import refit
 
-    before, meta = refit(args.checkpoint, args.data, args.threshold_beta, progress=not args.quiet)
+    before, meta = refit(args.checkpoint, args.data, args.threshold_beta, progress=not args.quiet,
+                         other_data=args.other_data)
     print(json.dumps({"checkpoint": str(args.checkpoint), "threshold": round(meta["threshold"], 4),
                       "previous_threshold": None if before is None else round(before, 4),
                       "fit": meta["metrics"]["threshold_fit"]}))

@@ -76,9 +76,14 @@ def choose_threshold(images: Sequence[ImageRelations], iou_threshold: float = 0.
 REFITTABLE = ("arnet", "dkg-detector")
 
 
-def refit(path: str | Path, data_dir: str | Path, beta: float, progress: bool = False) -> tuple[float | None, dict[str, Any]]:
+def refit(path: str | Path, data_dir: str | Path, beta: float, progress: bool = False,
+          other_data: bool = False) -> tuple[float | None, dict[str, Any]]:
     """Re-choose the MRG threshold of the checkpoint at ``path`` with F_β on its training images in
-    ``data_dir`` and rewrite its sidecar; ``(the τ it held before, the new metadata)``."""
+    ``data_dir`` and rewrite its sidecar; ``(the τ it held before, the new metadata)``.
+
+    ``other_data``: fit on ``data_dir`` although its data hash is not the training run's (the same
+    scenes rendered on another machine differ in pixels, so in hash); the sidecar then records
+    the folder and hash τ was fitted on as ``metrics.threshold_data``."""
     from mrg_pipeline.models import checkpoint as ckpt
     from mrg_pipeline.models.data import load_dataset
     from mrg_pipeline.models.eval import predict_images
@@ -93,9 +98,10 @@ def refit(path: str | Path, data_dir: str | Path, beta: float, progress: bool = 
     if "threshold_images" not in training:
         raise MrgError(f"checkpoint metadata {side} does not say how many training images fitted its threshold")
     data = load_dataset(data_dir)
-    if data.data_hash != meta.get("data_hash"):
+    same = data.data_hash == meta.get("data_hash")
+    if not same and not other_data:
         raise MrgError(f"{data_dir} has data hash {data.data_hash[:12]}…, but {path.name} was trained on "
-                       f"{str(meta.get('data_hash'))[:12]}… ({meta.get('data')})")
+                       f"{str(meta.get('data_hash'))[:12]}… ({meta.get('data')}; --other-data fits on it anyway)")
     if kind == "arnet":
         net, _ = ckpt.load_arnet(path)
     else:
@@ -110,5 +116,10 @@ def refit(path: str | Path, data_dir: str | Path, beta: float, progress: bool = 
     new["threshold"] = tau
     new["training"] = {**training, "threshold_beta": beta}
     new["metrics"] = {**(meta.get("metrics") or {}), "threshold_fit": fit}
+    if same:
+        new["metrics"].pop("threshold_data", None)
+    else:
+        new["metrics"]["threshold_data"] = {"data": str(data_dir), "data_hash": data.data_hash,
+                                            "images": len(records)}
     ckpt._atomic_json(side, new)
     return meta.get("threshold"), new
