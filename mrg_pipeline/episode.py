@@ -99,6 +99,26 @@ def git_revision() -> str:
         return ""
 
 
+def machine() -> str:
+    """The CPU model, its count and the architecture, e.g. ``"AMD EPYC 7B13 x2 (x86_64)"``.
+
+    Recorded because outcomes depend on it: the software renderer's pixels (so the depth that
+    lifts the affordance points) and PhysX's floating point differ between CPUs, and a scene
+    whose plan is within millimetres of failing can succeed on one machine and fail on another."""
+    import os
+    import platform
+
+    model = platform.processor() or "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model} x{os.cpu_count() or 0} ({platform.machine()})"
+
+
 def default_output(spec: SceneSpec, method: str) -> Path:
     """``episodes/runs/<scene>/<scene>_<method>_s<seed>_<UTC time>.mcap`` in the source tree."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
@@ -376,6 +396,7 @@ def run_episode(
         "task": str(scene.task),
         "package_version": __version__,
         "git_revision": git_revision(),
+        "machine": machine(),
         "checkpoints": dict(info.checkpoints),
         "point_choice": point_choice,
         "criteria": criteria.source,

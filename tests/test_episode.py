@@ -163,7 +163,7 @@ def test_method_checkpoints_name_the_arnet_part_evidence_and_affnet_hashes():
     assert method_checkpoints(Oracle()) == {}
 
 
-def test_episode_record_holds_the_checkpoints_and_point_choice(tmp_path, monkeypatch):
+def test_episode_record_holds_the_checkpoints_point_choice_and_machine(tmp_path, monkeypatch):
     import json as _json
 
     import mrg_pipeline.episode as episode
@@ -178,6 +178,7 @@ def test_episode_record_holds_the_checkpoints_and_point_choice(tmp_path, monkeyp
     result = run_episode(spec, "arnet", tmp_path / "ep.mcap", point_choice="medoid")
     ep = EpisodeReader(result.path).episode
     assert ep["point_choice"] == "medoid"
+    assert ep["machine"] == episode.machine() and ep["machine"].endswith(")") and " x" in ep["machine"]
     assert _json.loads(ep["checkpoints"]) == {"arnet": "sha256:aa", "affnet": "sha256:bb"}
     assert made == [{"ground_truth": None, "variant": None, "checkpoint": None}]  # loaded once, before the file
     assert result.outcome is not None and result.outcome.failure_reason == "not recognised"
