@@ -53,9 +53,9 @@ from torch import nn
 from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models.arnet import (HEAD_WEIGHTS, ARNetConfig, add_detection_path, checked_fields, image_tensor,
                                        triplet_nms)
-from mrg_pipeline.models.threshold import THRESHOLD_BETA
 from mrg_pipeline.models.kg import KnowledgeGraph
 from mrg_pipeline.models.ops import box_iou, clip_boxes, decode_boxes, nms, roi_align, to_continuous
+from mrg_pipeline.models.threshold import THRESHOLD_BETA, choose_threshold
 from mrg_pipeline.types import Box, Graph, GraphEdge, GraphNode, Relation
 
 MODEL_NAME = "dkg-detector"
@@ -257,7 +257,7 @@ class DetectorTrainConfig:
     flip: bool = True
     match_iou: float = 0.5
     threshold_images: int = 200
-    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (eval.choose_threshold)
+    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (threshold.choose_threshold)
     max_images: int = 0
 
     def to_dict(self) -> dict[str, Any]:
@@ -397,7 +397,6 @@ def train_detector(data_dir: str | Path, out: str | Path, arnet_checkpoint: str 
     from mrg_pipeline.models import checkpoint as ckpt
     from mrg_pipeline.models.data import load_dataset
     from mrg_pipeline.models.eval import table_metrics
-    from mrg_pipeline.models.threshold import choose_threshold
     from mrg_pipeline.models.kg import kg_from_records
     from mrg_pipeline.models.train import log_path
     from mrg_pipeline.scoring.matching import image_from_graphs

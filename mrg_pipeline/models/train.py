@@ -42,7 +42,7 @@ from mrg_pipeline.errors import MrgError
 from mrg_pipeline.models import checkpoint as ckpt
 from mrg_pipeline.models.arnet import ARNet, ARNetConfig, check_variant
 from mrg_pipeline.models.data import ARNetDataset, flip_horizontal, load_dataset
-from mrg_pipeline.models.threshold import THRESHOLD_BETA
+from mrg_pipeline.models.threshold import THRESHOLD_BETA, choose_threshold
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class TrainConfig:
     save_every: int = 200
     log_every: int = 10
     threshold_images: int = 100
-    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (eval.choose_threshold)
+    threshold_beta: float = THRESHOLD_BETA  # τ maximises F_β on the threshold images (threshold.choose_threshold)
     grad_clip: float = 10.0
     bn_recalibrate: bool = True  # re-estimate the backbone's BatchNorm statistics on the clean training images at the end
 
@@ -437,7 +437,6 @@ def finish(net: ARNet, data, out: Path, variant: str, config: TrainConfig, metri
     threshold τ fitted on ``threshold_images`` training images, and the checkpoint written
     with its sidecar; returns the metadata."""
     from mrg_pipeline.models.eval import predict_images, table_metrics
-    from mrg_pipeline.models.threshold import choose_threshold
 
     net.load_state_dict({k: (v.half().float() if v.is_floating_point() else v) for k, v in net.state_dict().items()})
     metrics = dict(metrics)
