@@ -57,6 +57,7 @@ import numpy as np
 import torch
 
 from mrg_pipeline.methods.arnet import LearnedMethod
+from mrg_pipeline.models.threshold import THRESHOLD_BETA, choose_threshold
 from mrg_pipeline.stages.affordance import SUBJECT_PARTS, PartMask, subject_affords
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph, GraphEdge, GraphNode, Relation
 
@@ -192,18 +193,16 @@ def _records_graphs(method: "ASMethod", records, progress: bool, desc: str):
 
 def fit(data_dir: str | Path, out: str | Path = SIDECAR, images: int = 200, eval_dirs: Sequence[str | Path] = (),
         arnet_checkpoint: str | Path | None = None, progress: bool = True,
-        beta: float | None = None) -> dict[str, Any]:
-    """Choose τ (F_β, default β :data:`~mrg_pipeline.models.threshold.THRESHOLD_BETA`) on the first
-    ``images`` training images and write ``out`` (JSON); with ``eval_dirs``, also Table II
+        beta: float = THRESHOLD_BETA) -> dict[str, Any]:
+    """Choose τ (maximising F_β, :func:`~mrg_pipeline.models.threshold.choose_threshold`) on the
+    first ``images`` training images and write ``out`` (JSON); with ``eval_dirs``, also Table II
     (PR/RR@1,5) on each dataset."""
     import time
 
     from mrg_pipeline.models.checkpoint import _atomic_json
     from mrg_pipeline.models.data import load_dataset
     from mrg_pipeline.models.eval import table_metrics
-    from mrg_pipeline.models.threshold import THRESHOLD_BETA, choose_threshold
 
-    beta = THRESHOLD_BETA if beta is None else beta
     data = load_dataset(data_dir, limit=images or None)
     method = ASMethod(arnet_checkpoint)
     t0 = time.perf_counter()
