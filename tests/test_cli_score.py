@@ -107,6 +107,12 @@ def test_rows_by_point_choice(arch, capsys):
     assert {c["keys"]["point_choice"] for c in data["overall"]} == {"centroid"}  # the archive's episodes: the default
 
 
+def test_rows_by_machine(arch, capsys):
+    assert main([str(arch), "--format", "json", "--by", "machine"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {c["keys"]["machine"] for c in data["overall"]} == {"unrecorded"}  # recorded before episodes named it
+
+
 def test_redecided_results_are_announced(arch, capsys, tmp_path):
     assert main([str(arch), "--mrg-threshold", "0.9"]) == 0
     out = capsys.readouterr().out

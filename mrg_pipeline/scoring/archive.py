@@ -53,6 +53,8 @@ UNREADABLE = "unreadable"
 NOT_FINISHED = "run not finished"
 #: Every kind of skipped file, in report order.
 SKIP_KINDS: tuple[str, ...] = (MISSING, NOT_MCAP, FOREIGN, PARTIAL, UNREADABLE, NOT_FINISHED)
+#: The ``machine`` of an episode recorded before episodes named their machine.
+UNRECORDED = "unrecorded"
 #: The kinds ``--strict`` turns into a non-zero exit.
 STRICT_KINDS: frozenset[str] = frozenset(SKIP_KINDS)
 
@@ -94,6 +96,7 @@ class EpisodeRecord:
     relation: str  # the task relation's name
     status: str  # SCORED or NOT_AVAILABLE
     point_choice: str = "centroid"  # the affordance stage's grasp point (older files: the only one then)
+    machine: str = UNRECORDED  # the machine that ran it (episode.machine(); older files did not record it)
     note: str = ""  # why not scored (the stage's message)
     gt: Graph | None = None
     graph: Graph | None = None  # the method's MRG, every edge before the threshold
@@ -291,6 +294,7 @@ def _record(reader: Any, name: str, size: int) -> EpisodeRecord:
         method=meta.get("method", "") or "?",
         relation=task.triplet.relation.label if task is not None else "?",
         point_choice=meta.get("point_choice", "") or "centroid",
+        machine=meta.get("machine", "") or UNRECORDED,
     )
     graph_msg = latest.get(topics.MRG_GRAPH)
     outcome_msg = latest.get(topics.OUTCOME)
