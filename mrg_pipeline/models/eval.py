@@ -7,11 +7,8 @@ IoU ≥ 0.5 with the ``+1`` convention, micro-averaged over the set (or, ``avera
 averaged over images), each with its ceiling ``max@k``. No graph constraint beyond the model's
 own top-1 relation per pair (``per_pair=None``).
 
-:func:`choose_threshold` picks the score threshold τ that forms the MRG (the edges an episode's
-task recognition uses): the τ maximising F_β (β = 2 by default) of relationship detection over
-training images,
-where a triplet is a true positive when the greedy matching over *all* of the image's triplets
-matches it.
+The score threshold τ that forms the MRG (the edges an episode's task recognition uses) is chosen
+on training images by :func:`mrg_pipeline.models.threshold.choose_threshold`.
 """
 
 from __future__ import annotations
