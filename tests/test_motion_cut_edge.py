@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 
 from mrg_pipeline.motion.primitives import PrimitiveInputs
-from mrg_pipeline.motion.primitives.cut import CAMERA_POSITION, edge_rest_direction, side_face_bias
+from mrg_pipeline.motion.primitives.cut import CAMERA_POSITION, edge_rest_direction, on_handle_axis, side_face_bias
 from mrg_pipeline.types import Relation
 
 
@@ -31,3 +34,22 @@ def test_edge_side_survives_the_side_face_bias() -> None:
                              functional_offset=tuple(blade - seen))
     assert (blade - seen)[0] < 0
     assert edge_rest_direction(inputs)[0] > 0.99
+
+
+def test_on_handle_axis_takes_the_bias_off_across_the_handle_only() -> None:
+    # a handle along (cos 20°, sin 20°): the seen middle lies off its axis toward the camera
+    axis = np.array([math.cos(math.radians(20.0)), math.sin(math.radians(20.0)), 0.0])
+    axis_pt = np.array([0.35, -0.22, 0.02])
+    base = PrimitiveInputs(Relation.CUT, tuple(axis_pt), tuple(axis), (0.5, -0.2, 0.05), 0.021, 0.05)
+    bias = side_face_bias(base)
+    seen = axis_pt + bias
+    blade = axis_pt + 0.1 * axis + np.array([0.0, 0.0, -0.015])
+    inputs = PrimitiveInputs(Relation.CUT, tuple(seen), tuple(axis), (0.5, -0.2, 0.05), 0.021, 0.05,
+                             functional_offset=tuple(blade - seen))
+    on = on_handle_axis(inputs)
+    moved = np.asarray(on.grasp_point) - seen
+    across = np.array([-axis[1], axis[0], 0.0])
+    assert moved @ axis == pytest.approx(0.0, abs=1e-12)  # along the handle: left as seen
+    assert (np.asarray(on.grasp_point) - axis_pt) @ across == pytest.approx(0.0, abs=1e-6)  # on the axis
+    assert np.asarray(on.grasp_point) + np.asarray(on.functional_offset) == pytest.approx(blade)  # blade put
+    assert on.edge_direction == pytest.approx(tuple(edge_rest_direction(inputs)))  # from the seen point

@@ -70,13 +70,18 @@ def _scene(extra_block: tuple[float, float, float, float]):
     rec = Recognition(True, 0, boxes[0], boxes[1], 1.0)
     masks = [PartMask(b, np.ones((int(b.y1 - b.y0) + 1, int(b.x1 - b.x0) + 1), np.uint8)) for b in boxes[:2]]
     points = SimpleNamespace(subject_mask=masks[0], object_mask=masks[1], grasp_point=(0.0, -0.15, 0.02),
-                             effect_point=(0.0, 0.10, 0.05))
+                             effect_point=(0.0, 0.10, 0.05), grasped="subject")
     return graph, rec, cap, points
+
+
+def _others(obstacles) -> tuple:
+    """The obstacles other than the task's target (``until_grasp``)."""
+    return tuple(o for o in obstacles if not o.until_grasp)
 
 
 def test_obstacle_from_another_objects_box_and_depth() -> None:
     graph, rec, cap, points = _scene((0.15, 0.0, 0.04, 0.09))
-    (ob,) = obst.obstacles_from_graph(graph, rec, cap, points)
+    (ob,) = _others(obst.obstacles_from_graph(graph, rec, cap, points))
     assert ob.center == pytest.approx((0.15, 0.0), abs=0.01)
     assert ob.radius == pytest.approx(0.04, abs=0.01)
     assert ob.top == pytest.approx(0.09, abs=0.005)
@@ -85,10 +90,27 @@ def test_obstacle_from_another_objects_box_and_depth() -> None:
 
 def test_flat_objects_and_supports_are_not_obstacles() -> None:
     graph, rec, cap, points = _scene((0.15, 0.0, 0.04, 0.015))  # a cloth
-    assert obst.obstacles_from_graph(graph, rec, cap, points) == ()
+    assert _others(obst.obstacles_from_graph(graph, rec, cap, points)) == ()
     # a board under the food (its footprint holds the effect point) is a support
     graph, rec, cap, points = _scene((0.0, 0.10, 0.08, 0.03))
-    assert obst.obstacles_from_graph(graph, rec, cap, points) == ()
+    assert _others(obst.obstacles_from_graph(graph, rec, cap, points)) == ()
+
+
+def test_the_target_is_an_obstacle_until_the_grasp() -> None:
+    graph, rec, cap, points = _scene((0.15, 0.0, 0.04, 0.09))
+    (target,) = [o for o in obst.obstacles_from_graph(graph, rec, cap, points) if o.until_grasp]
+    assert target.center == pytest.approx((0.0, 0.10), abs=0.01)  # the food block, not the knife
+    assert target.radius == pytest.approx(0.03, abs=0.01) and target.top == pytest.approx(0.05, abs=0.005)
+    assert target.as_dict()["until_grasp"] is True
+    # a target under the grasp point (the held body rests on or in it) is none
+    assert obst.target_obstacle(replace_ns(points, grasp_point=(0.0, 0.10, 0.06)), cap) is None
+    # grasping the object makes the subject the target
+    held_object = obst.target_obstacle(replace_ns(points, grasped="object", grasp_point=(0.0, 0.10, 0.05)), cap)
+    assert held_object is None  # the knife block is 2 cm high: flat
+
+
+def replace_ns(ns: SimpleNamespace, **kw) -> SimpleNamespace:
+    return SimpleNamespace(**{**vars(ns), **kw})
 
 
 def test_not_recognised_gives_no_obstacles() -> None:
@@ -191,6 +213,19 @@ def test_planner_rejects_a_variant_whose_hand_hits_an_obstacle(solver: IKSolver)
         assert all(obst.hand_hits(w.reached_pose, [ob]) is None for w in blocked.waypoints)
 
 
+def test_the_targets_obstacle_counts_for_the_hand_only_until_the_grasp(solver: IKSolver) -> None:
+    free = plan(CUT, solver=solver)
+    # at the press the hand is over the target: as the target, the obstacle there is ignored
+    hand = obst.hand_points(next(w for w in free.waypoints if w.name == "press").reached_pose)
+    low = hand[np.argmin(hand[:, 2])]
+    target = obst.Obstacle((float(low[0]), float(low[1])), 0.02, 0.2, "target", until_grasp=True)
+    after = plan(replace(CUT, obstacles=(target,)), solver=solver)
+    assert after.variant == free.variant and after.obstacle_warning == ""
+    # over the knife it blocks every variant's descent, as any obstacle would
+    over = obst.Obstacle((0.30, -0.15), 0.05, 0.5, "target over the knife", until_grasp=True)
+    assert "target over the knife" in plan(replace(CUT, obstacles=(over,)), solver=solver).obstacle_warning
+
+
 def test_planner_plans_without_obstacles_when_none_is_clear(solver: IKSolver) -> None:
     # a tall obstacle over the grasp: every variant's hand descends into it
     ob = obst.Obstacle((0.30, -0.15), 0.05, 0.5, "over the knife")
@@ -219,7 +254,7 @@ def test_cut_leans_further_where_the_steepest_pitch_leaves_the_hand_on_the_table
         cut_rotation,
         edge_rest_direction,
         hand_lowest,
-        near_blade_grasp,
+        handle_grasp,
     )
 
     knife = PrimitiveInputs(
@@ -228,7 +263,7 @@ def test_cut_leans_further_where_the_steepest_pitch_leaves_the_hand_on_the_table
         functional_half_width=0.0148, functional_half_length=0.0705, functional_tip=0.0781,
     )
     variant = GraspVariant(tilt_rad=math.radians(45))
-    inp = near_blade_grasp(knife)
+    inp = handle_grasp(knife)
     g = grasp_frame(inp, variant)
     edge0 = functional_point(inp) + inp.functional_half_width * edge_rest_direction(inp)
     tip0 = edge0 + inp.functional_tip * handle_direction(inp)

@@ -199,10 +199,10 @@ def test_held_and_target() -> None:
 
 
 def test_cut_edge_down_and_pressed_deep_enough() -> None:
-    from mrg_pipeline.motion.primitives.cut import HAND_CLEARANCE, hand_lowest, near_blade_grasp
+    from mrg_pipeline.motion.primitives.cut import HAND_CLEARANCE, hand_lowest, handle_grasp
 
     inputs = CASES[Relation.CUT]
-    g = grasp_frame(near_blade_grasp(inputs))  # the handle is held near the blade
+    g = grasp_frame(handle_grasp(inputs))  # the handle is held on its axis, near the blade
     wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
     m = wps["press"].tool_pose.matrix()
     to_world = m[:3, :3] @ g.r.T  # the knife's rotation from rest
@@ -225,13 +225,13 @@ def test_cut_scales_a_tilt_across_the_handle() -> None:
     cut's grasp (a 25° tilted pinch wedged a flat handle out); a tilt about x is kept."""
     import dataclasses
 
-    from mrg_pipeline.motion.primitives.cut import CROSS_TILT_SCALE, near_blade_grasp
+    from mrg_pipeline.motion.primitives.cut import CROSS_TILT_SCALE, handle_grasp
 
     inputs = CASES[Relation.CUT]
     for axis, scale in (("y", CROSS_TILT_SCALE), ("x", 1.0)):
         v = GraspVariant(tilt_rad=math.radians(25.0), tilt_axis=axis)
         descend = {w.name: w for w in waypoints(inputs, v)}["descend"].tool_pose.matrix()
-        want = grasp_frame(near_blade_grasp(inputs), dataclasses.replace(v, tilt_rad=scale * v.tilt_rad))
+        want = grasp_frame(handle_grasp(inputs), dataclasses.replace(v, tilt_rad=scale * v.tilt_rad))
         assert np.allclose(descend[:3, :3], want.r, atol=1e-9) and np.allclose(descend[:3, 3], want.p, atol=1e-9)
 
 

@@ -15,7 +15,9 @@ cloth is not a collision that matters — and so is an object whose footprint ho
 point or the target's effect point (the held body or the target rests on or in it: a pan
 under an apple is a support, not an obstacle), and one whose centre lies within the held
 container's observed footprint (:func:`held_body`: a duplicate detection of the held body).
-Nothing here reads the simulator's state.
+The task's target itself (:func:`target_obstacle`, from its part mask's pixels) is an
+obstacle for the hand until the fingers close (:attr:`Obstacle.until_grasp`): the held tool
+then works in or over it. Nothing here reads the simulator's state.
 
 Check (:func:`hand_hits`): the Gen3 Lite hand is :data:`HAND_BOXES` in the tool frame (the
 planning model's gripper geoms); their surfaces are sampled every ~1 cm (:func:`hand_samples`,
@@ -69,16 +71,20 @@ HAND_BASE, HAND_COLLAR, HAND_FINGERS = 0, 1, 2
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A vertical cylinder standing on the table (world, m): footprint centre, radius, top."""
+    """A vertical cylinder standing on the table (world, m): footprint centre, radius, top.
+    ``until_grasp``: checked against the hand only until the fingers close (the task's target,
+    which the held tool then works in or over)."""
 
     center: tuple[float, float]
     radius: float
     top: float
     label: str = ""
+    until_grasp: bool = False
 
     def as_dict(self) -> dict:
         return {"label": self.label, "center": [round(float(c), 4) for c in self.center],
-                "radius": round(float(self.radius), 4), "top": round(float(self.top), 4)}
+                "radius": round(float(self.radius), 4), "top": round(float(self.top), 4),
+                "until_grasp": self.until_grasp}
 
 
 def cylinder_from_points(pts: np.ndarray, camera_xy: Sequence[float], label: str = "") -> Obstacle | None:
@@ -199,7 +205,28 @@ def obstacles_from_graph(graph, recognition, capture, points) -> tuple[Obstacle,
         if held_body(ob, points):
             continue
         out.append(ob)
-    return tuple(out)
+    target = target_obstacle(points, capture)
+    return tuple(out) + ((target,) if target is not None else ())
+
+
+def target_obstacle(points, capture) -> Obstacle | None:
+    """The task's target (the body not grasped) as an obstacle for the hand until the grasp
+    (:attr:`Obstacle.until_grasp`), from its mask's lifted pixels; ``None`` when too few are
+    seen, it is flat, or the grasp point lies in its footprint (the held body rests on or in
+    it). paper-val-seen-22: the mug's grasp, approached from the side opposite its handle,
+    which was the target pot's side, put the gripper base on the pot's rim; the fingers never
+    reached the mug."""
+    from mrg_pipeline.stages.affordance import lift_pixels
+
+    m = points.object_mask if points.grasped == "subject" else points.subject_mask
+    vs, us = np.nonzero(np.asarray(m.labels) > 0)
+    if vs.size == 0:
+        return None
+    pts, _ = lift_pixels((us + int(m.box.x0)).astype(float), (vs + int(m.box.y0)).astype(float), capture)
+    ob = cylinder_from_points(pts, np.asarray(capture.camera_pose.p, float)[:2], "target (until the grasp)")
+    if ob is None or ob.top < MIN_TOP or inside_footprint(ob, points.grasp_point):
+        return None
+    return Obstacle(ob.center, ob.radius, ob.top, ob.label, until_grasp=True)
 
 
 def _face_samples(lo: np.ndarray, hi: np.ndarray, step: float = 0.01) -> np.ndarray:

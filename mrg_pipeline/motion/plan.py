@@ -18,7 +18,8 @@ too) is also rejected when the hand (the gripper's boxes) or, once grasped, the 
 polyline through its observed grasp point, functional point and tip, carried rigidly with the
 tool) comes within :data:`obstacles.MARGIN` of one, and so is a trajectory that does so at a
 checked sample, so the planner tries the next variant. An obstacle the held body already
-touches at rest (a mis-estimated or supporting one) is not checked against the held tool. When
+touches at rest (a mis-estimated or supporting one) is not checked against the held tool; the
+task's target (``until_grasp``) is checked against the hand until the fingers close. When
 no variant is obstacle-free the variants are planned again without obstacles (the earlier
 behaviour) and :attr:`MotionPlan.obstacle_warning` says which obstacle the first pass hit: a
 coarse cylinder is conservative, and an unreachable task would end the episode.
@@ -223,6 +224,8 @@ class _Obstacles:
     hand: tuple
     held_points: np.ndarray
     held: tuple
+    #: The hand's obstacles once grasped (those not ``until_grasp``).
+    hand_after: tuple = ()
 
     @staticmethod
     def of(inputs: PrimitiveInputs) -> "_Obstacles | None":
@@ -230,13 +233,15 @@ class _Obstacles:
             return None
         pts = obst.held_points(inputs.grasp_point, inputs.functional_offset, inputs.grasp_axis,
                                inputs.functional_tip or inputs.functional_half_length)
-        held = tuple(o for o in inputs.obstacles if obst.points_hit(pts, (o,)) is None)
-        return _Obstacles(tuple(inputs.obstacles), pts, held)
+        after = tuple(o for o in inputs.obstacles if not o.until_grasp)
+        held = tuple(o for o in after if obst.points_hit(pts, (o,)) is None)
+        return _Obstacles(tuple(inputs.obstacles), pts, held, after)
 
     def hit(self, tool: Pose, grasp_tool: Pose | None) -> str:
         """Empty if the hand at ``tool`` (and the held body, grasped at ``grasp_tool``) stays
-        clear, else what hits what."""
-        ob = obst.hand_hits(tool, self.hand)
+        clear, else what hits what. Until the grasp (``grasp_tool`` None) the hand is checked
+        against every obstacle, the target's too; after it, not against the target's."""
+        ob = obst.hand_hits(tool, self.hand if grasp_tool is None else self.hand_after)
         if ob is not None:
             return f"the hand comes within {obst.MARGIN * 100:.0f} cm of obstacle {ob.label}"
         if grasp_tool is not None and self.held:

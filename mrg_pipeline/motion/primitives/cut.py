@@ -135,8 +135,9 @@ HAND_MIN_CLEARANCE = 0.005
 GRASP_SHIFT_MAX = 0.025
 HEEL_CLEARANCE = 0.01
 #: Opening of the gripper around a handle before it closes (m): knife and cleaver handles are
-#: 17–25 mm wide, so 45 mm leaves ≥ 10 mm each side; fully open (96 mm), a finger tilted for a
-#: far grasp dips into the table, and a wide finger lands on the food or a neighbour.
+#: 17–25 mm wide, so 38 mm leaves 6.5–10.5 mm each side for a grasp centred on the handle's
+#: axis (:func:`on_handle_axis`); fully open (96 mm), a finger tilted for a far grasp dips into
+#: the table, and a wide finger lands on the food or a neighbour.
 PRE_GRASP_OPENING = 0.038
 #: Scale of a grasp variant's tilt about the tool's y (across the handle; module docstring):
 #: the planner's 25° and 45° become 15° and 27°.
@@ -203,6 +204,31 @@ def hand_lowest(tool: Pose) -> float:
     return low
 
 
+def on_handle_axis(inputs: PrimitiveInputs) -> PrimitiveInputs:
+    """``inputs`` with the grasp point moved across the handle onto its axis: by the part of
+    −:func:`side_face_bias` across the grasp axis (along the handle the bias is harmless), the
+    functional offset updated so the functional point stays put. The edge's rest direction is
+    fixed first, from the seen point (:func:`edge_rest_direction` takes the bias off itself).
+
+    The grasp point is the middle of the handle's seen points, which include its side facing
+    the camera: on paper-val's 21 cuts the tool was 2–10 mm off the handle's axis, toward the
+    camera's side in every one (5.4–7.6 mm predicted where the camera looks across the
+    handle). With the fingers 38 mm apart (:data:`PRE_GRASP_OPENING`) around a 25 mm handle,
+    more than 6.5 mm put a fingertip on the handle's top: the fingers closed above it and the
+    knife stayed on the table (paper-val-intra-11, -23, inter-23: 9.3–9.9 mm off)."""
+    bias = side_face_bias(inputs)
+    a = horizontal(np.asarray(inputs.grasp_axis, float))
+    if np.linalg.norm(a) < 0.5 or not np.any(bias):
+        return inputs
+    a = unit(a)
+    across = bias - (bias @ a) * a
+    g = np.asarray(inputs.grasp_point, float) - across
+    off = np.asarray(inputs.functional_offset, float) + across
+    edge = inputs.edge_direction if inputs.edge_direction is not None else tuple(float(x) for x in edge_rest_direction(inputs))
+    return replace(inputs, grasp_point=tuple(float(x) for x in g), functional_offset=tuple(float(x) for x in off),
+                   edge_direction=edge)
+
+
 def near_blade_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
     """``inputs`` with the grasp point moved along the handle toward the blade, by up to
     :data:`GRASP_SHIFT_MAX` while staying :data:`HEEL_CLEARANCE` from the blade's heel (the
@@ -224,6 +250,12 @@ def near_blade_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
     step = shift * (a if a @ dh >= 0 else -a) / float(np.linalg.norm(ah))
     g = np.asarray(inputs.grasp_point, float) + step
     return replace(inputs, grasp_point=tuple(float(x) for x in g), functional_offset=tuple(float(x) for x in off - step))
+
+
+def handle_grasp(inputs: PrimitiveInputs) -> PrimitiveInputs:
+    """The inputs the cut grasps with: the grasp point on the handle's axis
+    (:func:`on_handle_axis`), near the blade (:func:`near_blade_grasp`)."""
+    return near_blade_grasp(on_handle_axis(inputs))
 
 
 def _blade_rotation(inputs: PrimitiveInputs, g, edge0: np.ndarray, press: np.ndarray, lean: float, dpsi: float) -> np.ndarray:
@@ -253,10 +285,10 @@ def _blade_rotation(inputs: PrimitiveInputs, g, edge0: np.ndarray, press: np.nda
 
 
 def cut(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> list[Waypoint]:
-    """Grasp the knife's handle near the blade, turn it edge-down over the target
+    """Grasp the knife's handle on its axis near the blade, turn it edge-down over the target
     (transport), press the edge along its own direction to :data:`CUT_DEPTH_FRACTION` of the
     target's height, hold, withdraw (module docstring)."""
-    inputs = near_blade_grasp(inputs)
+    inputs = handle_grasp(inputs)
     if variant.tilt_axis == "y":
         variant = replace(variant, tilt_rad=CROSS_TILT_SCALE * variant.tilt_rad)
     g = grasp_frame(inputs, variant)
