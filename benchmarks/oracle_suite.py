@@ -1,6 +1,7 @@
 """Run the oracle method on a whole suite in-process and print TC per split and per relation.
 
     python benchmarks/oracle_suite.py [--suite episodes/suites/paper.yaml] [--jobs 2] [--only NAME,...]
+    python benchmarks/oracle_suite.py --sensitivity 0.1 [--jobs 2]   # outcome flips under a 0.1 mm shift
 
 Each scene runs the stages of an oracle episode without recording: scene → settle → capture →
 GT MRG → task recognition → affordance points from the GT part masks and the recorded depth →
@@ -9,6 +10,11 @@ progress line is printed per scene; at the end a table of TC (task completion) p
 per relation, and each failure's reason and message. Failure reasons are the fixed list of
 DESIGN/issue 3: not recognised, unreachable, grasp slipped, dropped, predicate not met,
 physics unstable (plus "error" for an exception, with its message).
+
+``--sensitivity D`` runs every scene twice, as observed and with the observed grasp point moved
+D mm along world x (the functional point moves with it: a perception error of D mm), and prints
+each scene whose outcome differs and how many flip each way: how much one episode's outcome,
+and so a suite's TC, moves under a perturbation far below what perception resolves.
 """
 
 from __future__ import annotations
@@ -38,8 +44,11 @@ class SceneResult:
     steps_per_s: float
 
 
-def run_scene(spec) -> SceneResult:
-    """One oracle episode of ``spec`` (a SceneSpec), in this process."""
+def run_scene(spec, grasp_shift_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> SceneResult:
+    """One oracle episode of ``spec`` (a SceneSpec), in this process; ``grasp_shift_m`` is added
+    to the observed grasp point before planning."""
+    from dataclasses import replace
+
     import numpy as np
 
     from mrg_pipeline.methods import make_method
@@ -71,6 +80,8 @@ def run_scene(spec) -> SceneResult:
         if not rec.recognised:
             return SceneResult(spec.name, spec.split, relation, False, "not recognised", "", time.perf_counter() - t0, 0.0, 0.0)
         pts = affordance_points(task.relation, method.segment(cap, rec.subject_box), method.segment(cap, rec.object_box), cap)
+        if any(grasp_shift_m):
+            pts = replace(pts, grasp_point=tuple(float(a + b) for a, b in zip(pts.grasp_point, grasp_shift_m)))
         plan = plan_motion(pts, world.robot.qpos(), observed_obstacles(graph, rec, cap, pts))
         if not plan.reachable:
             return SceneResult(spec.name, spec.split, relation, False, "unreachable", plan.error, time.perf_counter() - t0, 0.0, 0.0)
@@ -129,11 +140,35 @@ def _table(results: list[SceneResult]) -> str:
     return "\n".join(out)
 
 
+def _shifted(job: tuple) -> SceneResult:
+    spec, shift = job
+    return run_scene(spec, shift)
+
+
+def _flips(plain: list[SceneResult], shifted: list[SceneResult], mm: float) -> str:
+    """The scenes whose outcome differs between the plain and the shifted run, and the counts."""
+    out = ["", f"Outcome as observed / with the grasp point moved {mm:g} mm along x"]
+    lost = gained = other = 0
+    for a, b in zip(plain, shifted):
+        if a.success != b.success or a.reason != b.reason:
+            out.append(f"  {a.name:<18} {a.relation:<8} {a.reason or 'success'} -> {b.reason or 'success'}")
+            lost += a.success and not b.success
+            gained += b.success and not a.success
+            other += a.success == b.success
+    n = len(plain)
+    out.append(f"  {lost + gained} of {n} flip (success -> failure {lost}, failure -> success {gained}); "
+               f"{other} more change their failure reason; TC {sum(r.success for r in plain)} -> "
+               f"{sum(r.success for r in shifted)} of {n}")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--suite", default=str(ROOT / "episodes" / "suites" / "paper.yaml"))
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     ap.add_argument("--only", default="", help="comma-separated scene names (default: all)")
+    ap.add_argument("--sensitivity", type=float, default=None, metavar="MM",
+                    help="also run every scene with the grasp point moved MM mm along x and list the flips")
     args = ap.parse_args(argv)
     from mrg_pipeline.scene.suite import load_suite
 
@@ -144,19 +179,23 @@ def main(argv: list[str] | None = None) -> int:
         specs = [s for s in specs if s.name in keep]
     n = len(specs)
     t0 = time.perf_counter()
+    shifts = [(0.0, 0.0, 0.0)] + ([(args.sensitivity / 1000.0, 0.0, 0.0)] if args.sensitivity is not None else [])
+    jobs = [(spec, shift) for shift in shifts for spec in specs]
     results: list[SceneResult] = []
     if args.jobs > 1:
         with mp.get_context("spawn").Pool(args.jobs) as pool:
-            for k, r in enumerate(pool.imap(run_scene, specs), 1):
+            for k, r in enumerate(pool.imap(_shifted, jobs), 1):
                 results.append(r)
-                print(_line(k, n, r), flush=True)
+                print(_line(k, len(jobs), r), flush=True)
     else:
-        for k, spec in enumerate(specs, 1):
-            r = run_scene(spec)
+        for k, job in enumerate(jobs, 1):
+            r = _shifted(job)
             results.append(r)
-            print(_line(k, n, r), flush=True)
-    print(_table(results))
-    print(f"total {time.perf_counter() - t0:.0f} s for {n} scenes with {args.jobs} job(s)")
+            print(_line(k, len(jobs), r), flush=True)
+    print(_table(results[:n]))
+    if args.sensitivity is not None:
+        print(_flips(results[:n], results[n:], args.sensitivity))
+    print(f"total {time.perf_counter() - t0:.0f} s for {len(jobs)} episodes with {args.jobs} job(s)")
     return 0
 
 
