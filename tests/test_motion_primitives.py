@@ -380,11 +380,12 @@ def test_scoop_climbs_the_wall_while_levelling(monkeypatch) -> None:
         assert wps["scoop_lift"].dwell_s >= 1.0
 
 
-def test_scoop_dips_into_the_bed_scoops_along_the_opening_and_lifts_out_tipped_up() -> None:
+def test_scoop_dips_into_the_bed_sweeps_scoops_along_the_opening_and_lifts_out_tipped_up() -> None:
     import dataclasses
 
     from mrg_pipeline.motion.primitives.scoop import (
-        DEFAULT_TIP, DIP_DEPTH, DIP_FLOOR_MIN, DIP_OUT, DISH_LIP_RATIO, HOLD_PITCH, LIFT_STEPS, _below_tip,
+        DEFAULT_TIP, DIP_DEPTH, DIP_FLOOR_MIN, DIP_OUT, DIP_SWEEP, DIP_SWEEP_REACH, DISH_LIP_RATIO, HOLD_PITCH,
+        LIFT_STEPS, _below_tip,
     )
 
     base = CASES[Relation.SCOOP]
@@ -403,15 +404,24 @@ def test_scoop_dips_into_the_bed_scoops_along_the_opening_and_lifts_out_tipped_u
         q = m[:3, :3] @ g.r.T
         return m[:3, 3] + q @ (tip_rest - g.p), -float((q @ dh)[2])
 
-    (dip, th), (sc, th_s) = tip_pitch("dip"), tip_pitch("scoop")
+    (dip, th), (sw, th_w), (sc, th_s) = tip_pitch("dip"), tip_pitch("sweep"), tip_pitch("scoop")
     theta = math.asin(th)
     # the head's lowest point DIP_DEPTH under the seen surface (not below DIP_FLOOR_MIN)
     low = dip[2] - _below_tip(theta, h, DEFAULT_TIP)
     assert low == pytest.approx(max(surf - DIP_DEPTH, DIP_FLOOR_MIN), abs=1e-6)
-    assert wps["dip"].contact and wps["scoop"].contact and wps["scoop"].linear
+    assert all(wps[n].contact and wps[n].linear for n in ("dip", "sweep", "scoop"))
+    # the sweep: forward along the head's direction (away from the base here), at the dip's
+    # height and pitch, by a fraction of DIP_SWEEP, the tip within DIP_SWEEP_REACH of the radius
+    c = np.array([OBJECT[0], OBJECT[1]])
+    d = c / np.linalg.norm(c)
+    step = sw - dip
+    assert step[2] == pytest.approx(0.0, abs=1e-9) and th_w == pytest.approx(th, abs=1e-6)
+    assert float(step[:2] @ d) in [pytest.approx(f * DIP_SWEEP, abs=1e-9) for f in (1.0, 0.75, 0.5, 0.25)]
+    assert np.linalg.norm(step[:2] - float(step[:2] @ d) * d) < 1e-9
+    assert np.linalg.norm(sw[:2] - c) <= DIP_SWEEP_REACH * inputs.target_opening_radius + 1e-9
     # the scoop moves along the opening's normal (forward and up), at the dip's pitch, until the
     # tip is DIP_OUT over the surface
-    move = sc - dip
+    move = sc - sw
     assert th_s == pytest.approx(th, abs=1e-6)
     fwd = np.linalg.norm(move[:2])
     assert move[2] > 0 and math.atan2(fwd, move[2]) == pytest.approx(theta, abs=1e-3)
@@ -421,6 +431,36 @@ def test_scoop_dips_into_the_bed_scoops_along_the_opening_and_lifts_out_tipped_u
     assert all(b > a for a, b in zip([sc[2]] + zs, zs))
     assert tip_pitch("scoop_lift")[1] == pytest.approx(math.sin(HOLD_PITCH), abs=1e-6)
     assert wps["scoop_lift"].dwell_s >= 1.0
+
+
+def test_scoop_sweep_is_shortened_by_its_reach_and_left_out_where_none_fits(monkeypatch) -> None:
+    """The sweep takes the longest of 1, ¾, ½, ¼ of DIP_SWEEP that clears and keeps the tip
+    within DIP_SWEEP_REACH of the opening's radius from its centre; where none does, none."""
+    import dataclasses
+    import importlib
+
+    scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    inputs = dataclasses.replace(CASES[Relation.SCOOP], contents_point=(OBJECT[0], OBJECT[1], 0.045),
+                                 functional_offset=(0.08, 0.0, -0.002))
+    g = grasp_frame(inputs)
+    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+    tip_rest = f0 + scoop_mod.DEFAULT_TIP * np.array([1.0, 0.0, 0.0])
+    tip_rest[2] = scoop_mod.DISH_LIP_RATIO * f0[2]
+    c = np.array([OBJECT[0], OBJECT[1]])
+    S, R = scoop_mod.DIP_SWEEP, inputs.target_opening_radius
+
+    def tips(reach: float) -> tuple[float, float | None]:
+        """The dip's tip's distance from the centre, and the sweep's length (None: no sweep)."""
+        monkeypatch.setattr(scoop_mod, "DIP_SWEEP_REACH", reach)
+        wps = {w.name: w.tool_pose.matrix() for w in waypoints(inputs, GraspVariant())}
+        tip = {n: m[:3, 3] + (m[:3, :3] @ g.r.T) @ (tip_rest - g.p) for n, m in wps.items()}
+        r = float(np.linalg.norm(tip["dip"][:2] - c))
+        return r, None if "sweep" not in tip else float(np.linalg.norm(tip["sweep"][:2] - tip["dip"][:2]))
+
+    r, free = tips(1.0)
+    assert free is not None and any(free == pytest.approx(f * S, abs=1e-9) for f in (1.0, 0.75, 0.5))
+    assert tips((r + free - 0.2 * S) / R)[1] == pytest.approx(free - 0.25 * S, abs=1e-9)  # a step shorter
+    assert tips((r + 0.2 * S) / R)[1] is None  # not even ¼ fits
 
 
 def test_scoop_dip_fallback_rung_models_the_wall_from_the_container_floor() -> None:
@@ -507,6 +547,7 @@ def test_scoop_flat_head_lifts_out_over_the_rim_seen_over_the_opening(monkeypatc
     import importlib
 
     scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
+    monkeypatch.setattr(scoop_mod, "DIP_SWEEP", 0.0)  # the head at the dip's place (the sweep moves it out)
     base = CASES[Relation.SCOOP]
     pan = dict(target_height=0.062, target_floor_height=0.02, target_opening_radius=0.09,
                contents_point=(OBJECT[0], OBJECT[1], 0.023))

@@ -13,7 +13,9 @@ with 3 layers that is the bed's bottom layer. Its tip is placed at the first of
 :data:`DIP_TIPS` (fractions of the opening's radius from its centre, away from the robot's
 base) that gives the flattest such pitch. It goes straight down to :data:`DIP_ENTRY` over the
 surface, then in along the tool's axis (tip first, the head edge-on) to the bottom of the dip,
-dwells :data:`DIP_DWELL`, moves along the head's opening normal (forward and up) until the tip
+dwells :data:`DIP_DWELL`, sweeps forward along the head's direction at that height by up to
+:data:`DIP_SWEEP` (``sweep``: a shovel's stroke, the beads ahead of the tip flowing over its
+rim into the cavity), moves along the head's opening normal (forward and up) until the tip
 is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
 then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
 to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
@@ -202,6 +204,12 @@ DIP_OUT = 0.010
 LIFT_STEPS = 4
 #: How far a flat head may move out along its direction during each lift step (m).
 LIFT_REACH = 0.02
+#: The sweep after the dwell (m): the head moved forward along its direction at the dip's
+#: height (the first of 1, ¾, ½, ¼ of this that clears, with the wall's cone from the
+#: container's floor, :data:`DIP_FLOOR_MIN`, as in the fallback rung) ...
+DIP_SWEEP = 0.02
+#: ... its tip staying within this fraction of the opening's radius from the centre.
+DIP_SWEEP_REACH = 0.6
 
 
 #: Sample points of the gripper base and its collar in the tool frame, from the one model of the
@@ -295,7 +303,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
 
     floor_r = max(float(np.linalg.norm(cp - c)), FLOOR_RADIUS * R)  # the beads lie on the floor
 
-    wall = {"cone": True}
+    wall = {"cone": True, "floor": None}
     # the dip's fallback rung (actions from len(SCOOP_YAWS) on, tried after every variant of the
     # first): the cone's foot at the container's floor under the bed (DIP_FLOOR_MIN over the
     # table) instead of the observed floor (with a bed, its surface)
@@ -309,7 +317,8 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         (a pot's wall)."""
         if not wall["cone"]:
             return R - RIM_CLEARANCE
-        f = min(max((z - wall_floor) / max(rim - wall_floor, 1e-3), 0.0), 1.0)
+        wf = wall_floor if wall["floor"] is None else wall["floor"]
+        f = min(max((z - wf) / max(rim - wf, 1e-3), 0.0), 1.0)
         return floor_r + (R - RIM_CLEARANCE - floor_r) * f
 
     def clears(p: np.ndarray, z_tip: float, theta: float) -> bool:
@@ -364,6 +373,17 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             *([Waypoint("entry", pose(p_over, z_dip + back * math.tan(th_d), th_d), linear=True)] if back > 0.0 else []),
             Waypoint("dip", pose(p, z_dip, th_d), linear=True, contact=True, dwell_s=DIP_DWELL),
         ]
+        # sweep: forward along the head's direction at the dip's height, the beads ahead of the
+        # tip flowing over its rim into the cavity (a shovel's stroke)
+        if DIP_SWEEP > 0.0:
+            wall["floor"] = min(floor, DIP_FLOOR_MIN)
+            for f in (1.0, 0.75, 0.5, 0.25):
+                q = p + f * DIP_SWEEP * d
+                if clears(q, z_dip, th_d) and np.linalg.norm(q - c) <= DIP_SWEEP_REACH * R:
+                    p = q
+                    wps.append(Waypoint("sweep", pose(p, z_dip, th_d), linear=True, contact=True))
+                    break
+            wall["floor"] = None
         # scoop: along the head's opening normal (forward and up) out through the bed's surface,
         # the beads in front of the opening entering it
         nrm = math.sin(th_d) * d + math.cos(th_d) * UP
