@@ -384,8 +384,8 @@ def test_scoop_dips_into_the_bed_sweeps_scoops_along_the_opening_and_lifts_out_t
     import dataclasses
 
     from mrg_pipeline.motion.primitives.scoop import (
-        DEFAULT_TIP, DIP_DEPTH, DIP_FLOOR_MIN, DIP_OUT, DIP_SWEEP, DIP_SWEEP_REACH, DISH_LIP_RATIO, HOLD_PITCH,
-        LIFT_STEPS, _below_tip,
+        DEFAULT_TIP, DIP_DEPTH, DIP_FLOOR_MIN, DIP_OUT, DIP_SWEEP, DIP_SWEEP_REACH, DIP_SWEEP_SLOPE, DISH_LIP_RATIO,
+        HOLD_PITCH, LIFT_STEPS, _below_tip,
     )
 
     base = CASES[Relation.SCOOP]
@@ -410,13 +410,15 @@ def test_scoop_dips_into_the_bed_sweeps_scoops_along_the_opening_and_lifts_out_t
     low = dip[2] - _below_tip(theta, h, DEFAULT_TIP)
     assert low == pytest.approx(max(surf - DIP_DEPTH, DIP_FLOOR_MIN), abs=1e-6)
     assert all(wps[n].contact and wps[n].linear for n in ("dip", "sweep", "scoop"))
-    # the sweep: forward along the head's direction (away from the base here), at the dip's
-    # height and pitch, by a fraction of DIP_SWEEP, the tip within DIP_SWEEP_REACH of the radius
+    # the sweep: forward along the head's direction (away from the base here), rising at
+    # DIP_SWEEP_SLOPE, at the dip's pitch, by a fraction of DIP_SWEEP, the tip within
+    # DIP_SWEEP_REACH of the radius
     c = np.array([OBJECT[0], OBJECT[1]])
     d = c / np.linalg.norm(c)
     step = sw - dip
-    assert step[2] == pytest.approx(0.0, abs=1e-9) and th_w == pytest.approx(th, abs=1e-6)
-    assert float(step[:2] @ d) in [pytest.approx(f * DIP_SWEEP, abs=1e-9) for f in (1.0, 0.75, 0.5, 0.25)]
+    run = float(step[:2] @ d)
+    assert step[2] == pytest.approx(run * math.tan(DIP_SWEEP_SLOPE), abs=1e-9) and th_w == pytest.approx(th, abs=1e-6)
+    assert run in [pytest.approx(f * DIP_SWEEP, abs=1e-9) for f in (1.0, 0.75, 0.5, 0.25)]
     assert np.linalg.norm(step[:2] - float(step[:2] @ d) * d) < 1e-9
     assert np.linalg.norm(sw[:2] - c) <= DIP_SWEEP_REACH * inputs.target_opening_radius + 1e-9
     # the scoop moves along the opening's normal (forward and up), at the dip's pitch, until the

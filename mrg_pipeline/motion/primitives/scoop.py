@@ -13,9 +13,9 @@ with 3 layers that is the bed's bottom layer. Its tip is placed at the first of
 :data:`DIP_TIPS` (fractions of the opening's radius from its centre, away from the robot's
 base) that gives the flattest such pitch. It goes straight down to :data:`DIP_ENTRY` over the
 surface, then in along the tool's axis (tip first, the head edge-on) to the bottom of the dip,
-dwells :data:`DIP_DWELL`, sweeps forward along the head's direction at that height by up to
-:data:`DIP_SWEEP` (``sweep``: a shovel's stroke, the beads ahead of the tip flowing over its
-rim into the cavity), moves along the head's opening normal (forward and up) until the tip
+dwells :data:`DIP_DWELL`, sweeps forward along the head's direction by up to :data:`DIP_SWEEP`,
+rising at :data:`DIP_SWEEP_SLOPE` (``sweep``: a shovel's stroke, the beads ahead of the tip
+flowing over its rim into the cavity), moves along the head's opening normal (forward and up) until the tip
 is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
 then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
 to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
@@ -204,12 +204,16 @@ DIP_OUT = 0.010
 LIFT_STEPS = 4
 #: How far a flat head may move out along its direction during each lift step (m).
 LIFT_REACH = 0.02
-#: The sweep after the dwell (m): the head moved forward along its direction at the dip's
-#: height (the first of 1, ¾, ½, ¼ of this that clears, with the wall's cone from the
+#: The sweep after the dwell (m): the head moved forward along its direction from the bottom
+#: of the dip (the first of 1, ¾, ½, ¼ of this that clears, with the wall's cone from the
 #: container's floor, :data:`DIP_FLOOR_MIN`, as in the fallback rung) ...
 DIP_SWEEP = 0.02
 #: ... its tip staying within this fraction of the opening's radius from the centre.
 DIP_SWEEP_REACH = 0.6
+#: ... rising at this slope (rad): swept level, 3 mm over a bowl's floor, the beads jam between
+#: the head and the wall (kitchen-demo's bowl was flung by the solver, relation-scoop's lifted
+#: 2.8 cm); rising, they flow over the head.
+DIP_SWEEP_SLOPE = math.radians(30.0)
 
 
 #: Sample points of the gripper base and its collar in the tool frame, from the one model of the
@@ -373,14 +377,15 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             *([Waypoint("entry", pose(p_over, z_dip + back * math.tan(th_d), th_d), linear=True)] if back > 0.0 else []),
             Waypoint("dip", pose(p, z_dip, th_d), linear=True, contact=True, dwell_s=DIP_DWELL),
         ]
-        # sweep: forward along the head's direction at the dip's height, the beads ahead of the
-        # tip flowing over its rim into the cavity (a shovel's stroke)
+        # sweep: forward along the head's direction, rising, the beads ahead of the tip flowing
+        # over its rim into the cavity (a shovel's stroke)
         if DIP_SWEEP > 0.0:
             wall["floor"] = min(floor, DIP_FLOOR_MIN)
             for f in (1.0, 0.75, 0.5, 0.25):
                 q = p + f * DIP_SWEEP * d
-                if clears(q, z_dip, th_d) and np.linalg.norm(q - c) <= DIP_SWEEP_REACH * R:
-                    p = q
+                zq = z_dip + f * DIP_SWEEP * math.tan(DIP_SWEEP_SLOPE)
+                if clears(q, zq, th_d) and np.linalg.norm(q - c) <= DIP_SWEEP_REACH * R:
+                    p, z_dip = q, zq
                     wps.append(Waypoint("sweep", pose(p, z_dip, th_d), linear=True, contact=True))
                     break
             wall["floor"] = None
