@@ -15,8 +15,8 @@ base) that gives the flattest such pitch. It goes straight down to :data:`DIP_EN
 surface, then in along the tool's axis (tip first, the head edge-on) to the bottom of the dip,
 dwells :data:`DIP_DWELL`, sweeps forward along the head's direction by up to :data:`DIP_SWEEP`,
 rising at :data:`DIP_SWEEP_SLOPE` (``sweep``: a shovel's stroke, the beads ahead of the tip
-flowing over its rim into the cavity), moves along the head's opening normal (forward and up) until the tip
-is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
+flowing over its rim into the cavity), moves along the head's opening normal (forward and up)
+until the tip is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
 then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
 to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
 every variant of actions 0–3; pitched on the straight way down, :data:`SCOOP_YAWS`) models
