@@ -307,12 +307,12 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
 
     floor_r = max(float(np.linalg.norm(cp - c)), FLOOR_RADIUS * R)  # the beads lie on the floor
 
-    wall = {"cone": True, "floor": None}
     # the dip's fallback rung (actions from len(SCOOP_YAWS) on, tried after every variant of the
-    # first): the cone's foot at the container's floor under the bed (DIP_FLOOR_MIN over the
-    # table) instead of the observed floor (with a bed, its surface)
+    # first) and the sweep: the cone's foot at the container's floor under the bed
+    # (DIP_FLOOR_MIN over the table) instead of the observed floor (with a bed, its surface)
     rung = DIP and variant.action >= len(SCOOP_YAWS)
-    wall_floor = min(floor, DIP_FLOOR_MIN) if rung else floor
+    container_floor = min(floor, DIP_FLOOR_MIN)
+    wall = {"cone": True, "floor": container_floor if rung else floor}
 
     def wall_r(z: float) -> float:
         """A conservative radius of the target's inner wall at height z: the cone from the
@@ -321,7 +321,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         (a pot's wall)."""
         if not wall["cone"]:
             return R - RIM_CLEARANCE
-        wf = wall_floor if wall["floor"] is None else wall["floor"]
+        wf = wall["floor"]
         f = min(max((z - wf) / max(rim - wf, 1e-3), 0.0), 1.0)
         return floor_r + (R - RIM_CLEARANCE - floor_r) * f
 
@@ -380,7 +380,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
         # sweep: forward along the head's direction, rising, the beads ahead of the tip flowing
         # over its rim into the cavity (a shovel's stroke)
         if DIP_SWEEP > 0.0:
-            wall["floor"] = min(floor, DIP_FLOOR_MIN)
+            wall_floor, wall["floor"] = wall["floor"], container_floor
             for f in (1.0, 0.75, 0.5, 0.25):
                 q = p + f * DIP_SWEEP * d
                 zq = z_dip + f * DIP_SWEEP * math.tan(DIP_SWEEP_SLOPE)
@@ -388,7 +388,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
                     p, z_dip = q, zq
                     wps.append(Waypoint("sweep", pose(p, z_dip, th_d), linear=True, contact=True))
                     break
-            wall["floor"] = None
+            wall["floor"] = wall_floor
         # scoop: along the head's opening normal (forward and up) out through the bed's surface,
         # the beads in front of the opening entering it
         nrm = math.sin(th_d) * d + math.cos(th_d) * UP
