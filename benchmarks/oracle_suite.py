@@ -140,7 +140,8 @@ def _table(results: list[SceneResult]) -> str:
     return "\n".join(out)
 
 
-def _shifted(job: tuple) -> SceneResult:
+def _run_job(job: tuple) -> SceneResult:
+    """One (scene, grasp shift) job: :func:`run_scene` for a process pool."""
     spec, shift = job
     return run_scene(spec, shift)
 
@@ -184,12 +185,12 @@ def main(argv: list[str] | None = None) -> int:
     results: list[SceneResult] = []
     if args.jobs > 1:
         with mp.get_context("spawn").Pool(args.jobs) as pool:
-            for k, r in enumerate(pool.imap(_shifted, jobs), 1):
+            for k, r in enumerate(pool.imap(_run_job, jobs), 1):
                 results.append(r)
                 print(_line(k, len(jobs), r), flush=True)
     else:
         for k, job in enumerate(jobs, 1):
-            r = _shifted(job)
+            r = _run_job(job)
             results.append(r)
             print(_line(k, len(jobs), r), flush=True)
     print(_table(results[:n]))

@@ -380,6 +380,18 @@ def test_scoop_climbs_the_wall_while_levelling(monkeypatch) -> None:
         assert wps["scoop_lift"].dwell_s >= 1.0
 
 
+def _dish_tip(inputs: PrimitiveInputs):
+    """The held dish's tip (its rim DEFAULT_TIP ahead of the head's centroid along the +x handle,
+    DISH_LIP_RATIO × the centroid's height up) as a function of a tool pose's matrix."""
+    from mrg_pipeline.motion.primitives.scoop import DEFAULT_TIP, DISH_LIP_RATIO
+
+    g = grasp_frame(inputs)
+    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
+    tip_rest = f0 + DEFAULT_TIP * np.array([1.0, 0.0, 0.0])
+    tip_rest[2] = DISH_LIP_RATIO * f0[2]
+    return lambda m: m[:3, 3] + (m[:3, :3] @ g.r.T) @ (tip_rest - g.p)
+
+
 def test_scoop_dips_into_the_bed_sweeps_scoops_along_the_opening_and_lifts_out_tipped_up() -> None:
     import dataclasses
 
@@ -394,15 +406,12 @@ def test_scoop_dips_into_the_bed_sweeps_scoops_along_the_opening_and_lifts_out_t
     g = grasp_frame(inputs)
     wps = {w.name: w for w in waypoints(inputs, GraspVariant())}
     dh = np.array([1.0, 0.0, 0.0])  # the handle's direction at rest (grasp axis +x)
-    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
-    h = DISH_LIP_RATIO * f0[2]
-    tip_rest = f0 + DEFAULT_TIP * dh
-    tip_rest[2] = h
+    h = DISH_LIP_RATIO * (inputs.grasp_point[2] + inputs.functional_offset[2])
+    tip_of = _dish_tip(inputs)
 
     def tip_pitch(name: str) -> tuple[np.ndarray, float]:
         m = wps[name].tool_pose.matrix()
-        q = m[:3, :3] @ g.r.T
-        return m[:3, 3] + q @ (tip_rest - g.p), -float((q @ dh)[2])
+        return tip_of(m), -float((m[:3, :3] @ g.r.T @ dh)[2])
 
     (dip, th), (sw, th_w), (sc, th_s) = tip_pitch("dip"), tip_pitch("sweep"), tip_pitch("scoop")
     theta = math.asin(th)
@@ -444,10 +453,7 @@ def test_scoop_sweep_is_shortened_by_its_reach_and_left_out_where_none_fits(monk
     scoop_mod = importlib.import_module("mrg_pipeline.motion.primitives.scoop")
     inputs = dataclasses.replace(CASES[Relation.SCOOP], contents_point=(OBJECT[0], OBJECT[1], 0.045),
                                  functional_offset=(0.08, 0.0, -0.002))
-    g = grasp_frame(inputs)
-    f0 = np.asarray(inputs.grasp_point) + np.asarray(inputs.functional_offset)
-    tip_rest = f0 + scoop_mod.DEFAULT_TIP * np.array([1.0, 0.0, 0.0])
-    tip_rest[2] = scoop_mod.DISH_LIP_RATIO * f0[2]
+    tip_of = _dish_tip(inputs)
     c = np.array([OBJECT[0], OBJECT[1]])
     S, R = scoop_mod.DIP_SWEEP, inputs.target_opening_radius
 
@@ -455,7 +461,7 @@ def test_scoop_sweep_is_shortened_by_its_reach_and_left_out_where_none_fits(monk
         """The dip's tip's distance from the centre, and the sweep's length (None: no sweep)."""
         monkeypatch.setattr(scoop_mod, "DIP_SWEEP_REACH", reach)
         wps = {w.name: w.tool_pose.matrix() for w in waypoints(inputs, GraspVariant())}
-        tip = {n: m[:3, 3] + (m[:3, :3] @ g.r.T) @ (tip_rest - g.p) for n, m in wps.items()}
+        tip = {n: tip_of(m) for n, m in wps.items()}
         r = float(np.linalg.norm(tip["dip"][:2] - c))
         return r, None if "sweep" not in tip else float(np.linalg.norm(tip["sweep"][:2] - tip["dip"][:2]))
 

@@ -16,9 +16,9 @@ surface, then in along the tool's axis (tip first, the head edge-on) to the bott
 dwells :data:`DIP_DWELL`, sweeps forward along the head's direction by up to :data:`DIP_SWEEP`,
 rising at :data:`DIP_SWEEP_SLOPE` (``sweep``: a shovel's stroke, the beads ahead of the tip
 flowing over its rim into the cavity), moves along the head's opening normal (forward and up)
-until the tip is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening enter it),
-then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim allows (down
-to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
+until the tip is :data:`DIP_OUT` over the surface (``scoop``: the beads in front of the opening
+enter it), then is lifted out in :data:`LIFT_STEPS` straight steps, each as flat as the rim
+allows (down to :data:`HOLD_PITCH`, tipped up), and held 1 s. The fallback rung (actions 4–7, tried after
 every variant of actions 0–3; pitched on the straight way down, :data:`SCOOP_YAWS`) models
 the wall's cone from the container's floor under the bed (:data:`DIP_FLOOR_MIN` over the
 table, the dip's own prior) instead of from the observed floor, which with a bed is its
@@ -384,7 +384,7 @@ def scoop(inputs: PrimitiveInputs, variant: GraspVariant = GraspVariant()) -> li
             for f in (1.0, 0.75, 0.5, 0.25):
                 q = p + f * DIP_SWEEP * d
                 zq = z_dip + f * DIP_SWEEP * math.tan(DIP_SWEEP_SLOPE)
-                if clears(q, zq, th_d) and np.linalg.norm(q - c) <= DIP_SWEEP_REACH * R:
+                if np.linalg.norm(q - c) <= DIP_SWEEP_REACH * R and clears(q, zq, th_d):
                     p, z_dip = q, zq
                     wps.append(Waypoint("sweep", pose(p, z_dip, th_d), linear=True, contact=True))
                     break
