@@ -68,7 +68,7 @@ def test_a_neighbour_behind_a_depth_jump_is_not_taken():
 
 def test_small_differences_and_empty_seeds_leave_the_box_as_it_is():
     cap = _capture(BAR)
-    near = Box(40.0, 50.0, 137.0, 60.0)  # 3 px short of a 98 px box: under 5 %
+    near = Box(40.0, 50.0, 132.0, 60.0)  # 8 px short of a 93 px box: within 10 %
     assert object_extent(cap, near, _seed(cap, near)) == near
     assert object_extent(cap, CUT, np.zeros((11, 51), bool)) == CUT
     flat = _capture()  # nothing stands on the table: nothing to grow to

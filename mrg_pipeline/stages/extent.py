@@ -23,8 +23,8 @@ frame, so whatever stands on it is seen in depth.
    the object pixels 4-adjacent to them (the object's own edge pixels) are added back.
 5. **Box.** Each side of the box moves out to the kept components' bounding box where that lies
    beyond it by more than ``min_gain`` × the box's size (and at least 3 px); the other sides
-   stay, and no side moves in. Small differences are left alone, so an already whole box is
-   kept as it is.
+   stay, and no side moves in. Differences within AffNet's training jitter (±10 %) are left
+   alone, so a box that is whole, or nearly, is kept as it is.
 """
 
 from __future__ import annotations
@@ -40,8 +40,9 @@ MIN_HEIGHT = 0.003
 DEPTH_STEP = 0.02
 #: How far a side may move out, as a fraction of the box's width or height.
 MAX_GROWTH = 0.5
-#: A side moves only where the object reaches past it by more than this fraction of the box's size.
-MIN_GAIN = 0.05
+#: A side moves only where the object reaches past it by more than this fraction of the box's size
+#: (AffNet was trained on boxes jittered by up to ±10 %: within that, the crop is as in training).
+MIN_GAIN = 0.1
 MIN_GAIN_PX = 3
 #: Seeded components with fewer than this fraction of the largest one's seed pixels are dropped.
 SEED_FRACTION = 0.2
