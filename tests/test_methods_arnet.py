@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrg_pipeline.boxes import iou
 from mrg_pipeline.methods import make_method
 from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint
 from mrg_pipeline.models.arnet import VARIANTS
@@ -20,7 +19,7 @@ from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.world import World
 from mrg_pipeline.stages.capture import capture
 from mrg_pipeline.stages.recognition import recognise
-from mrg_pipeline.types import Box, TaskRequest
+from mrg_pipeline.types import TaskRequest
 
 
 def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
@@ -64,21 +63,3 @@ def test_arnet_recognises_the_task_of_a_rendered_scene(scene_name):
     assert rec.recognised, rec.message
     edge = graph.edges[rec.matched_edge]
     assert edge.relation is t.relation and edge.score >= graph.threshold
-
-
-def test_the_affordance_crop_of_a_box_cut_short_is_grown_back_to_the_whole_object():
-    # relation-scoop's spoon and bowl, each box cut to 70 % from each side in turn (a detection
-    # that stops short): the crop segmented is the whole object again (IoU ≥ 0.95 with its GT box)
-    spec = load_scene("relation-scoop")
-    world = World(instantiate(spec), layout.camera_pose())
-    world.settle()
-    cap, gt = capture(world, np.random.default_rng(spec.seed))
-    method = make_method("arnet", gt)
-    for whole in gt.boxes.values():
-        w, h = round(0.7 * (whole.x1 - whole.x0)), round(0.7 * (whole.y1 - whole.y0))
-        for cut in (Box(whole.x0, whole.y0, whole.x1, whole.y0 + h), Box(whole.x0, whole.y1 - h, whole.x1, whole.y1),
-                    Box(whole.x0, whole.y0, whole.x0 + w, whole.y1), Box(whole.x1 - w, whole.y0, whole.x1, whole.y1)):
-            mask = method.segment(cap, cut)
-            assert iou(cut, whole) < 0.75 and iou(mask.box, whole) >= 0.95, (cut, mask.box, whole)
-            assert mask.labels.shape == (int(mask.box.y1) - int(mask.box.y0) + 1, int(mask.box.x1) - int(mask.box.x0) + 1)
-        assert method.segment(cap, whole).box == whole  # a whole box is segmented as it is

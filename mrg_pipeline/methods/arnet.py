@@ -4,9 +4,8 @@ The MRG's edges are the triplets left after triplet NMS; the score threshold tha
 into the MRG used for task recognition is the one stored with the checkpoint (chosen on
 training images by ``mrg-train``). The affordance stage's part masks come from the learned
 segmenter AffNet (:mod:`mrg_pipeline.models.affnet`, shipped as
-``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes,
-each grown to its object's extent in depth where the object reaches past it
-(:mod:`mrg_pipeline.stages.extent`); ``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
+``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes;
+``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
 ``affordance_checkpoint``). No ground truth is used: a missing segmenter checkpoint makes the
 method unavailable with a one-line error.
 """
@@ -19,7 +18,6 @@ import torch
 
 from mrg_pipeline.models.checkpoint import load_arnet
 from mrg_pipeline.stages.affordance import PartMask
-from mrg_pipeline.stages.extent import object_extent
 from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "models" / "checkpoints"
@@ -64,12 +62,7 @@ class LearnedMethod:
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
     def segment(self, capture: Capture, box: Box) -> PartMask:
-        """AffNet's parts of ``box``, or of ``box`` grown to the object's extent in depth where the
-        object reaches past it (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with
-        the pixels AffNet labels in ``box``); the mask's box is the one segmented."""
-        mask = self.segmenter.segment(capture, box)
-        grown = object_extent(capture, box, mask.labels > 0)
-        return mask if grown == box else self.segmenter.segment(capture, grown)
+        return self.segmenter.segment(capture, box)
 
 
 class ARNetMethod(LearnedMethod):
