@@ -10,7 +10,10 @@ thread count this times, per episode, after ``--warmup`` episodes and over ``--e
 
 * ``2 x segment``: the two calls as the stage makes them (what an episode pays);
 * ``segment_many``: both crops in one call (a batch of four), for comparison;
-* ``points``: ``affordance_points`` on the two masks (region middles, depth-edge cut, lifting).
+* ``points``: ``affordance_points`` on the two masks (region middles, depth-edge cut, lifting);
+* ``extent``: :func:`~mrg_pipeline.stages.extent.object_extent` on the two masks (what the
+  learned methods' ``segment`` adds to each call; a box that grows is segmented once more), and
+  how many of the GT boxes it grows (they are whole, so each one is a false growth).
 
 An "episode" is an image and one GT relationship of it (subject and object GT boxes), with the
 image's depth, taken in order from ``--data`` (a ``mrg-dataset`` folder); without ``--data`` the
@@ -86,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from mrg_pipeline.models.affnet import AffordanceSegmenter, default_checkpoint
     from mrg_pipeline.stages.affordance import AffordanceError, affordance_points
+    from mrg_pipeline.stages.extent import object_extent
 
     path = args.checkpoint or default_checkpoint()
     seg = AffordanceSegmenter.load(path)
@@ -94,10 +98,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"AffNet {path.name} ({seg.checkpoint[:19]}…), {cfg.size}×{cfg.size} crops, flip={seg.flip}, "
           f"clean={seg.clean}; {len(episodes)} episodes from {args.data or 'kitchen-demo (rendered)'}; "
           f"median of {args.episodes} after {args.warmup} warm-up\n")
-    print(f"{'threads':>7} {'2 x segment ms':>15} {'p90':>7} {'segment_many ms':>16} {'p90':>7} {'points ms':>10} {'p90':>7}")
+    print(f"{'threads':>7} {'2 x segment ms':>15} {'p90':>7} {'segment_many ms':>16} {'p90':>7} {'points ms':>10} {'p90':>7}"
+          f" {'extent ms':>10} {'p90':>7} {'GT boxes grown':>15}")
     for threads in args.threads:
         torch.set_num_threads(threads)
-        two, many, pts = [], [], []
+        two, many, pts, ext = [], [], [], []
+        grown = 0
         for k, (cap, rel, sb, ob) in enumerate(episodes):
             t0 = time.perf_counter()
             sub, obj = seg.segment(cap, sb), seg.segment(cap, ob)
@@ -109,12 +115,17 @@ def main(argv: list[str] | None = None) -> int:
             except AffordanceError:
                 pass
             t3 = time.perf_counter()
+            n_grown = sum(object_extent(cap, box, mask.labels > 0) != box for box, mask in ((sb, sub), (ob, obj)))
+            t4 = time.perf_counter()
             if k >= args.warmup:
                 two.append(1e3 * (t1 - t0))
                 many.append(1e3 * (t2 - t1))
                 pts.append(1e3 * (t3 - t2))
-        (a, ap90), (b, bp90), (c, cp90) = _stats(two), _stats(many), _stats(pts)
-        print(f"{threads:>7} {a:>15.1f} {ap90:>7.1f} {b:>16.1f} {bp90:>7.1f} {c:>10.1f} {cp90:>7.1f}")
+                ext.append(1e3 * (t4 - t3))
+                grown += n_grown
+        (a, ap90), (b, bp90), (c, cp90), (d, dp90) = _stats(two), _stats(many), _stats(pts), _stats(ext)
+        print(f"{threads:>7} {a:>15.1f} {ap90:>7.1f} {b:>16.1f} {bp90:>7.1f} {c:>10.1f} {cp90:>7.1f}"
+              f" {d:>10.1f} {dp90:>7.1f} {f'{grown} of {2 * args.episodes}':>15}")
     return 0
 
 

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mrg_pipeline.boxes import iou
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint
+from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint, shows
 from mrg_pipeline.models.arnet import VARIANTS
 from mrg_pipeline.models.checkpoint import file_hash, load_arnet, load_checkpoint
 from mrg_pipeline.scene.instantiate import instantiate
@@ -19,7 +20,7 @@ from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.world import World
 from mrg_pipeline.stages.capture import capture
 from mrg_pipeline.stages.recognition import recognise
-from mrg_pipeline.types import TaskRequest
+from mrg_pipeline.types import Box, TaskRequest
 
 
 def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
@@ -63,3 +64,26 @@ def test_arnet_recognises_the_task_of_a_rendered_scene(scene_name):
     assert rec.recognised, rec.message
     edge = graph.edges[rec.matched_edge]
     assert edge.relation is t.relation and edge.score >= graph.threshold
+
+
+def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
+    # relation-scoop's spoon (a vertical box, its head at the bottom): a detection cut to its
+    # top 60 % shows no head, and the crop is grown in depth until it does; one cut to the
+    # bottom 60 % shows the head and is segmented as detected, as is every box asked for no part
+    spec = load_scene("relation-scoop")
+    world = World(instantiate(spec), layout.camera_pose())
+    world.settle()
+    cap, gt = capture(world, np.random.default_rng(spec.seed))
+    method = make_method("arnet", gt)
+    spoon, bowl = gt.boxes[spec.task.subject], gt.boxes[spec.task.object]
+    h = round(0.6 * (spoon.y1 - spoon.y0))
+    handle, head = Box(spoon.x0, spoon.y0, spoon.x1, spoon.y0 + h), Box(spoon.x0, spoon.y1 - h, spoon.x1, spoon.y1)
+    assert not shows(method.segmenter.segment(cap, handle), ("scoop",))
+    grown = method.segment(cap, handle, ("scoop",))
+    assert shows(grown, ("scoop",)) and grown.box.y1 > handle.y1
+    assert iou(grown.box, spoon) > 0.85 > iou(handle, spoon)
+    assert grown.labels.shape == (int(grown.box.y1) - int(grown.box.y0) + 1, int(grown.box.x1) - int(grown.box.x0) + 1)
+    assert method.segment(cap, head, ("scoop",)).box == head
+    assert method.segment(cap, handle).box == handle
+    cut_bowl = Box(bowl.x0, bowl.y0, bowl.x0 + round(0.6 * (bowl.x1 - bowl.x0)), bowl.y1)
+    assert method.segment(cap, cut_bowl).box == cut_bowl

@@ -4,8 +4,9 @@ The MRG's edges are the triplets left after triplet NMS; the score threshold tha
 into the MRG used for task recognition is the one stored with the checkpoint (chosen on
 training images by ``mrg-train``). The affordance stage's part masks come from the learned
 segmenter AffNet (:mod:`mrg_pipeline.models.affnet`, shipped as
-``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes;
-``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
+``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes
+(the grasped tool's grown to its extent in depth when its crop shows almost none of the part it
+works with, :mod:`mrg_pipeline.stages.extent`); ``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
 ``affordance_checkpoint``). No ground truth is used: a missing segmenter checkpoint makes the
 method unavailable with a one-line error.
 """
@@ -14,11 +15,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from mrg_pipeline.models.checkpoint import load_arnet
 from mrg_pipeline.stages.affordance import PartMask
-from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
+from mrg_pipeline.stages.extent import object_extent
+from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "models" / "checkpoints"
 DEFAULT_VARIANT = "att+ct"
@@ -41,6 +44,21 @@ def load_segmenter(path: str | Path | None = None):
     return AffordanceSegmenter.load(path)
 
 
+#: The fraction of a grasped tool's labelled pixels under which its crop has lost its working
+#: part. On the shipped AR-Net's crops of the recognised scoops, pours and cuts of paper,
+#: paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut short of a ladle's head,
+#: blades that AffNet labels as handle), then 6.3 % and more (pours 27–35 %).
+NEEDED_FRACTION = 0.05
+
+
+def shows(mask: PartMask, parts: tuple[str, ...]) -> bool:
+    """Whether ``parts`` cover at least :data:`NEEDED_FRACTION` of the mask's labelled pixels."""
+    labels = np.asarray(mask.labels)
+    labelled = int((labels > 0).sum())
+    needed = sum(int((labels == AFFORDANCES.index(p)).sum()) for p in parts)
+    return labelled > 0 and needed >= NEEDED_FRACTION * labelled
+
+
 class LearnedMethod:
     """What the learned methods share: part masks from the AffNet segmenter on a box's crop
     (``affordance_method`` = ``affnet@<hash>``), and an MRG from ``self.net.build_graph`` at
@@ -61,8 +79,17 @@ class LearnedMethod:
         with torch.no_grad():
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
-    def segment(self, capture: Capture, box: Box) -> PartMask:
-        return self.segmenter.segment(capture, box)
+    def segment(self, capture: Capture, box: Box, needs: tuple[str, ...] = ()) -> PartMask:
+        """AffNet's parts of ``box``. When ``needs`` names parts and they cover under
+        :data:`NEEDED_FRACTION` of the object's labelled pixels (a box that stops short of a tool's
+        working end), the parts of ``box`` grown to the object's extent in depth instead
+        (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
+        in ``box``). The mask's box is the one segmented."""
+        mask = self.segmenter.segment(capture, box)
+        if not needs or shows(mask, needs):
+            return mask
+        grown = object_extent(capture, box, mask.labels > 0)
+        return mask if grown == box else self.segmenter.segment(capture, grown)
 
 
 class ARNetMethod(LearnedMethod):
