@@ -1,13 +1,16 @@
 """An object's extent past its detected box, from depth: the crop the affordance stage segments.
 
 A detector's box can stop short of the object: on the shipped AR-Net's inter split a ladle's
-box often ends where its handle meets the head (19–32 px short of a 125 px ladle), so the crop
+box often ends where its handle meets the head (17–32 px short on two sides, 13–35 % of the
+box's width or height), so the crop
 that AffNet segments holds no scoop part and the scoop has no head to plan with. AffNet itself
 labels only the box's pixels (its training boxes were jittered by ±10 %, not cut by a quarter),
 so the missing part has to be found another way. The table is the plane z = 0 of the world
 frame, so whatever stands on it is seen in depth.
 
-:func:`object_extent` grows a box to the object's depth-connected extent:
+:func:`object_extent` grows a box to the object's depth-connected extent (the learned methods
+call it for the grasped tool only, when its crop shows almost none of the part it works with:
+:meth:`~mrg_pipeline.methods.arnet.LearnedMethod.segment`):
 
 1. **Window.** The box widened by ``max_growth`` × its width and height on each side (clipped
    to the image): no side moves further than that.
