@@ -6,8 +6,8 @@ training images by ``mrg-train``). The affordance stage's part masks come from t
 segmenter AffNet (:mod:`mrg_pipeline.models.affnet`, shipped as
 ``models/checkpoints/affnet.safetensors``) on the crops of the matched edge's predicted boxes
 (the grasped tool's grown to its extent in depth when its crop shows almost none of the part it
-works with, :mod:`mrg_pipeline.stages.extent`); ``affordance_method`` records it as ``affnet@<checkpoint hash>`` (the hash is also
-``affordance_checkpoint``). No ground truth is used: a missing segmenter checkpoint makes the
+works with, :mod:`mrg_pipeline.stages.extent`); ``affordance_method`` records it as
+``affnet@<checkpoint hash>`` (the hash is also ``affordance_checkpoint``). No ground truth is used: a missing segmenter checkpoint makes the
 method unavailable with a one-line error.
 """
 

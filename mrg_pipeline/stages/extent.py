@@ -2,8 +2,8 @@
 
 A detector's box can stop short of the object: on the shipped AR-Net's inter split a ladle's
 box often ends where its handle meets the head (17–32 px short on two sides, 13–35 % of the
-box's width or height), so the crop
-that AffNet segments holds no scoop part and the scoop has no head to plan with. AffNet itself
+box's width or height), so the crop that AffNet segments holds no scoop part and the scoop has
+no head to plan with. AffNet itself
 labels only the box's pixels (its training boxes were jittered by ±10 %, not cut by a quarter),
 so the missing part has to be found another way. The table is the plane z = 0 of the world
 frame, so whatever stands on it is seen in depth.
@@ -37,7 +37,9 @@ import numpy as np
 
 from mrg_pipeline.types import Box, Capture
 
-#: Height above the table (m) from which a pixel belongs to an object (a lying knife's blade: 3–5 mm).
+#: Height above the table (m) from which a pixel belongs to an object: the 5 × 5 median of a table
+#: seen with the camera's depth noise stays under it; a flat blade lying on the table (seen 2–3.5
+#: mm up) is partly under it, its spine and handle over it.
 MIN_HEIGHT = 0.003
 #: Depth jump (m) between 4-neighbours that separates two surfaces.
 DEPTH_STEP = 0.02
