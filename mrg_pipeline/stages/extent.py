@@ -35,6 +35,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from mrg_pipeline.stages.affordance import lift_pixels
 from mrg_pipeline.types import Box, Capture
 
 #: Height above the table (m) from which a pixel belongs to an object: the 5 × 5 median of a table
@@ -57,14 +58,11 @@ _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 
 def _heights(capture: Capture, u0: int, v0: int, u1: int, v1: int) -> np.ndarray:
     """Median-filtered height above the table of the pixels of the window (−1 where no reading)."""
-    d = capture.depth[v0:v1 + 1, u0:u1 + 1].astype(float)
-    k = capture.intrinsics
     vs, us = np.mgrid[v0:v1 + 1, u0:u1 + 1]
-    r = capture.camera_pose.matrix()
-    # z_world = r20·x_c + r21·y_c + r22·z_c + t_z with x_c = (u − cx)·d/fx, y_c = (v − cy)·d/fy, z_c = d
-    z = r[2, 0] * (us - k.cx) * d / k.fx + r[2, 1] * (vs - k.cy) * d / k.fy + r[2, 2] * d + r[2, 3]
-    z[d <= 0] = -1.0
-    return cv2.medianBlur(z.astype(np.float32), 5)
+    pts, ok = lift_pixels(us.ravel(), vs.ravel(), capture)
+    z = np.full(us.size, -1.0)
+    z[ok] = pts[:, 2]
+    return cv2.medianBlur(z.reshape(us.shape).astype(np.float32), 5)
 
 
 def _depth_edges(d: np.ndarray, step: float) -> np.ndarray:
