@@ -98,7 +98,7 @@ def object_extent(capture: Capture, box: Box, seed: np.ndarray, *, min_height: f
     depth = capture.depth[v0:v1 + 1, u0:u1 + 1].astype(np.float32)
     object_px = _heights(capture, u0, v0, u1, v1) > min_height
     core = object_px & ~_depth_edges(depth, depth_step)
-    n, comp = cv2.connectedComponents(core.astype(np.uint8), connectivity=4)
+    _, comp = cv2.connectedComponents(core.astype(np.uint8), connectivity=4)
     seeds = np.zeros(core.shape, bool)
     seeds[by0 - v0:by1 - v0 + 1, bx0 - u0:bx1 - u0 + 1] = seed
     ids, counts = np.unique(comp[seeds & core], return_counts=True)
