@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, HEAD_TABLE_FRACTION, AffordanceError,
-                                            PartMask, affordance_points, depth_connected, region_point)
+from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, FUNCTIONAL_PART, HEAD_TABLE_FRACTION,
+                                            TOOL_ENDS, AffordanceError, PartMask, affordance_points, depth_connected,
+                                            region_point, working_part)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -205,6 +206,23 @@ def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
     pts = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
     assert pts.functional_half_length == pytest.approx(0.029, abs=1e-6)  # the 30-px head: 29 px × 2 mm / 2
     assert pts.functional_offset[0] != 0.0
+
+
+def test_a_tools_working_end_is_every_tool_end_label_and_nothing_else():
+    # paper-val-intra-07's held-out knife: its blade labelled cut near the handle, then wipe and
+    # scoop; paper-val-intra-11's: a support fringe around the handle
+    a, depth, tool, bowl = _tool_scene()
+    tool[14:26, 60:90] = a["cut"]
+    whole = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    tool[14:26, 66:80] = a["wipe"]
+    tool[14:26, 80:90] = a["scoop"]
+    tool[16:18, 2:60] = a["support"]
+    got = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    assert got.functional_half_length == pytest.approx(whole.functional_half_length, abs=1e-9)
+    assert got.functional_offset == pytest.approx(whole.functional_offset, abs=1e-9)
+    assert got.functional_tip == pytest.approx(whole.functional_tip, abs=1e-9)
+    assert working_part(Relation.SCOOP) == working_part(Relation.CUT) == working_part(Relation.WIPE) == TOOL_ENDS
+    assert working_part(Relation.POUR) == FUNCTIONAL_PART[Relation.POUR]  # a container's, unwidened
 
 
 def _container_from_above(a, inner: int, outer: int) -> np.ndarray:

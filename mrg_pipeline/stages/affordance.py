@@ -32,9 +32,11 @@ points, in the image and in the world, using only the recorded depth and camera 
   inside it; of a ridge of equal maxima, the one nearest the region's mean pixel). A food
   (no grasp part) is grasped at the middle of its ridge instead
   (:func:`_ridge_point`): the middle of its visible surface lies on the camera's side.
-* **Functional part**: the grasped object's region of the relation's :data:`FUNCTIONAL_PART`;
-  where a learned mask shows none of it on a tool, its pixels that are neither ``grasp`` nor
-  ``wrap-grasp`` (the working end under another label).
+* **Functional part**: the grasped object's region of the relation's :data:`FUNCTIONAL_PART`,
+  for a tool's relation (scoop, cut, wipe) any of the :data:`TOOL_ENDS` (:func:`working_part`:
+  a held-out knife's blade labelled ``scoop`` is its blade); where a learned mask shows none of
+  them on a tool, its pixels that are neither ``grasp`` nor ``wrap-grasp`` (the working end
+  under another label).
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value; for a held container's
   ``grasp`` handle, of those outside its body's footprint, ``held_center`` and
@@ -120,6 +122,22 @@ FUNCTIONAL_PART = {
     Relation.WIPE: ("wipe",),
     Relation.DUMP: ("contain", "support"),
 }
+#: The working ends of the tools held by a handle (the functional parts of scoop, cut and wipe).
+#: On a tool held for one of these relations, every one of them is taken for the relation's
+#: part (:func:`working_part`): AR-Net's relation says what the end does, and AffNet's choice
+#: among them is what fails on held-out shapes (paper-val's intra knives: blades labelled
+#: ``scoop`` and ``wipe``, 0–12 % ``cut``, so the blade measured 4–27 mm in half length against
+#: its GT's 73–79). No tool of the library carries two of them.
+TOOL_ENDS = ("scoop", "cut", "wipe")
+
+
+def working_part(relation: Relation) -> tuple[str, ...]:
+    """The labels of the grasped object's functional part for ``relation``: its
+    :data:`FUNCTIONAL_PART`, widened to all of :data:`TOOL_ENDS` for a tool's relation."""
+    names = FUNCTIONAL_PART[relation]
+    return TOOL_ENDS if set(names) & set(TOOL_ENDS) else names
+
+
 #: The target's affordance regions the effect point is taken from, in order of preference.
 EFFECT_PART = {
     Relation.SCOOP: ("contain", "pour"),
@@ -566,7 +584,7 @@ def affordance_points(
     if g_name == "body" and len(all_pts):
         grasp_pt = _ridge_point(all_pts)
         grasp_px = project(grasp_pt, capture)
-    f_names = FUNCTIONAL_PART[relation]
+    f_names = working_part(relation)
     f_region = np.zeros_like(g_region)
     for name in f_names:
         f_region |= grasped.labels == AFFORDANCES.index(name)
