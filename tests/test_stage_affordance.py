@@ -9,7 +9,7 @@ import pytest
 from mrg_pipeline.methods import make_method
 from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, FUNCTIONAL_PART, HEAD_TABLE_FRACTION,
                                             TOOL_ENDS, AffordanceError, PartMask, affordance_points, depth_connected,
-                                            region_point, working_part)
+                                            functional_region, region_point, working_part)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -208,7 +208,7 @@ def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
     assert pts.functional_offset[0] != 0.0
 
 
-def test_a_tools_working_end_is_every_tool_end_label_and_nothing_else():
+def test_a_tools_working_end_under_other_tool_end_labels_is_all_of_them():
     # paper-val-intra-07's held-out knife: its blade labelled cut near the handle, then wipe and
     # scoop; paper-val-intra-11's: a support fringe around the handle
     a, depth, tool, bowl = _tool_scene()
@@ -223,6 +223,18 @@ def test_a_tools_working_end_is_every_tool_end_label_and_nothing_else():
     assert got.functional_tip == pytest.approx(whole.functional_tip, abs=1e-9)
     assert working_part(Relation.SCOOP) == working_part(Relation.CUT) == working_part(Relation.WIPE) == TOOL_ENDS
     assert working_part(Relation.POUR) == FUNCTIONAL_PART[Relation.POUR]  # a container's, unwidened
+
+
+def test_stray_tool_end_labels_beside_a_tools_own_are_left_out():
+    # paper-intra-03's knife: 275 px of its handle's side labelled wipe, 1,161 of its blade cut
+    a, depth, tool, bowl = _tool_scene()
+    tool[14:26, 60:90] = a["cut"]
+    whole = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    tool[16:18, 2:60] = a["wipe"]  # 116 px against 360
+    region = functional_region(PartMask(Box(20, 20, 139, 59), tool), Relation.CUT)
+    assert region.sum() == 360 and not region[16:18, 2:60].any()
+    got = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    assert got.functional_half_length == pytest.approx(whole.functional_half_length, abs=1e-9)
 
 
 def _container_from_above(a, inner: int, outer: int) -> np.ndarray:

@@ -32,11 +32,11 @@ points, in the image and in the world, using only the recorded depth and camera 
   inside it; of a ridge of equal maxima, the one nearest the region's mean pixel). A food
   (no grasp part) is grasped at the middle of its ridge instead
   (:func:`_ridge_point`): the middle of its visible surface lies on the camera's side.
-* **Functional part**: the grasped object's region of the relation's :data:`FUNCTIONAL_PART`,
-  for a tool's relation (scoop, cut, wipe) any of the :data:`TOOL_ENDS` (:func:`working_part`:
-  a held-out knife's blade labelled ``scoop`` is its blade); where a learned mask shows none of
-  them on a tool, its pixels that are neither ``grasp`` nor ``wrap-grasp`` (the working end
-  under another label).
+* **Functional part**: the grasped object's region of the relation's :data:`FUNCTIONAL_PART`;
+  for a tool's relation (scoop, cut, wipe) whose other :data:`TOOL_ENDS` labels outnumber its
+  own, all of them (:func:`functional_region`: a held-out knife's blade labelled ``scoop`` is
+  its blade); where a learned mask shows none of them on a tool, its pixels that are neither
+  ``grasp`` nor ``wrap-grasp`` (the working end under another label).
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value; for a held container's
   ``grasp`` handle, of those outside its body's footprint, ``held_center`` and
@@ -123,19 +123,30 @@ FUNCTIONAL_PART = {
     Relation.DUMP: ("contain", "support"),
 }
 #: The working ends of the tools held by a handle (the functional parts of scoop, cut and wipe).
-#: On a tool held for one of these relations, every one of them is taken for the relation's
-#: part (:func:`working_part`): AR-Net's relation says what the end does, and AffNet's choice
-#: among them is what fails on held-out shapes (paper-val's intra knives: blades labelled
-#: ``scoop`` and ``wipe``, 0–12 % ``cut``, so the blade measured 4–27 mm in half length against
-#: its GT's 73–79). No tool of the library carries two of them.
+#: No tool of the library carries two of them; AffNet confuses them on held-out shapes
+#: (paper-val's intra knives: blades labelled ``scoop`` and ``wipe``, 0–12 % ``cut``, so the
+#: blade measured 4–27 mm in half length against its GT's 73–79). :func:`functional_region`.
 TOOL_ENDS = ("scoop", "cut", "wipe")
 
 
 def working_part(relation: Relation) -> tuple[str, ...]:
-    """The labels of the grasped object's functional part for ``relation``: its
+    """The labels that can show the grasped object's working end for ``relation``: its
     :data:`FUNCTIONAL_PART`, widened to all of :data:`TOOL_ENDS` for a tool's relation."""
     names = FUNCTIONAL_PART[relation]
     return TOOL_ENDS if set(names) & set(TOOL_ENDS) else names
+
+
+def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
+    """The pixels of the relation's :data:`FUNCTIONAL_PART` on the grasped object's mask; for a
+    tool's relation, of every :data:`TOOL_ENDS` label where the others outnumber the relation's
+    own (AR-Net's relation says what the end does; AffNet took it for another kind). Where the
+    own label is the larger, the others are strays: paper-intra-03's knife handle, 275 px of
+    ``wipe`` against 1,161 of ``cut``, would have stretched its blade over the handle (half
+    length 59 → 103 mm)."""
+    labels = np.asarray(mask.labels)
+    own = np.isin(labels, [AFFORDANCES.index(n) for n in FUNCTIONAL_PART[relation]])
+    ends = np.isin(labels, [AFFORDANCES.index(n) for n in working_part(relation)])
+    return ends if int(ends.sum()) > 2 * int(own.sum()) else own
 
 
 #: The target's affordance regions the effect point is taken from, in order of preference.
@@ -584,15 +595,12 @@ def affordance_points(
     if g_name == "body" and len(all_pts):
         grasp_pt = _ridge_point(all_pts)
         grasp_px = project(grasp_pt, capture)
-    f_names = working_part(relation)
-    f_region = np.zeros_like(g_region)
-    for name in f_names:
-        f_region |= grasped.labels == AFFORDANCES.index(name)
+    f_names = FUNCTIONAL_PART[relation]
+    f_region = functional_region(grasped, relation)
     if relation is Relation.CONTAIN:  # the carried item's "functional part" is all of it
         f_region = grasped.labels > 0
     elif f_names and not f_region.any() and g_name != "body":
-        # none of the relation's part seen: the tool's working end is what is not its handle
-        # (paper-intra-07's knife blade was segmented as ``scoop``)
+        # no working-end label seen: the tool's working end is what is not its handle
         f_region = (grasped.labels > 0) & ~np.isin(grasped.labels, [AFFORDANCES.index("grasp"), AFFORDANCES.index("wrap-grasp")])
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
