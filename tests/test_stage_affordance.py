@@ -200,6 +200,23 @@ def test_a_mostly_support_mask_is_grasped_as_a_food():
     assert pts.grasp_part == "body"
 
 
+def test_a_neighbour_in_a_foods_box_is_not_the_food():
+    # paper-val-intra-28: a box wider than its banana takes in a utensil beside it, labelled
+    # grasp and scoop, apart from the banana's support pixels
+    a, depth, tool, bowl = _tool_scene()
+    food = np.zeros((40, 120), np.uint8)
+    food[14:26, 50:110] = a["support"]
+    alone = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), food.copy()), _down_capture(depth))
+    food[2:38, 10:16] = a["grasp"]  # 216 px, 34 px from the banana, across it
+    food[2:12, 16:22] = a["scoop"]
+    got = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), food), _down_capture(depth))
+    assert got.grasp_part == "body"
+    for field in ("grasp_point", "grasp_axis", "held_center", "functional_offset"):
+        assert getattr(got, field) == pytest.approx(getattr(alone, field), abs=1e-9), field
+    assert got.functional_half_width == pytest.approx(alone.functional_half_width, abs=1e-9)
+    assert got.functional_half_length == pytest.approx(alone.functional_half_length, abs=1e-9)
+
+
 def test_a_knife_whose_blade_was_segmented_otherwise_keeps_its_working_end():
     # a knife whose blade was segmented "scoop": cut's functional part is what is not the handle
     a, depth, tool, bowl = _tool_scene()

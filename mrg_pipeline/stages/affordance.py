@@ -21,6 +21,10 @@ points, in the image and in the world, using only the recorded depth and camera 
   episodes no point moves).
   A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
   whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``).
+  A body is the largest 8-connected blob of its mask (for its grasp, its points and a contain's
+  functional part): a detector box wider than its food takes in a neighbour, whose pixels a
+  learned mask labels too (paper-val-intra-28: a utensil's 708 px beside a banana's 1,210 turned
+  its grasp axis 75° and widened it from 17 to 53 mm).
   The **grasp point** is the "middle" of the region (of its largest 8-connected blob, when it is
   split: the middle of paper-intra-10's mug loop, whose middle a learned mask labelled
   ``support``, lay in the gap, at the body, and the body grasp's approach from it planned no
@@ -585,20 +589,23 @@ def affordance_points(
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, ("grasp", "wrap-grasp"))
+    item = grasped.labels > 0
     if g_name != "body" and food_mask(grasped):
-        g_region, g_name = grasped.labels > 0, "body"
+        g_name = "body"
     elif g_name != "body":
         g_region = grasp_piece(grasped, g_region, capture)
+    if g_name == "body":  # a food: its largest blob, without a neighbour the box took in (docstring)
+        g_region = item = _largest_blob(item)
     grasp_px, grasp_pt = _middle(grasped, _largest_blob(g_region) if g_name != "body" else g_region, capture, choice)
     g_pts = _points(grasped, g_region, capture)
-    all_pts = _points(grasped, grasped.labels > 0, capture)
+    all_pts = _points(grasped, item, capture)
     if g_name == "body" and len(all_pts):
         grasp_pt = _ridge_point(all_pts)
         grasp_px = project(grasp_pt, capture)
     f_names = FUNCTIONAL_PART[relation]
     f_region = functional_region(grasped, relation)
     if relation is Relation.CONTAIN:  # the carried item's "functional part" is all of it
-        f_region = grasped.labels > 0
+        f_region = item
     elif f_names and not f_region.any() and g_name != "body":
         # no working-end label seen: the tool's working end is what is not its handle
         f_region = (grasped.labels > 0) & ~np.isin(grasped.labels, [AFFORDANCES.index("grasp"), AFFORDANCES.index("wrap-grasp")])
