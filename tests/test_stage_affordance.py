@@ -429,3 +429,15 @@ def test_a_learned_label_spilt_past_a_scoop_targets_rim_leaves_its_opening():
     # other relations keep the region's extent
     pour = affordance_points(Relation.POUR, sub, PartMask(box, bowl), _down_capture(depth))
     assert pour.target_radius > ref.target_radius + 0.005
+
+
+def test_a_tool_mostly_labelled_support_is_still_grasped_at_its_handle():
+    # paper-intra-11: a knife's grown crop took in a neighbour labelled support
+    a, depth, tool, bowl = _tool_scene()
+    tool[14:26, 60:90] = a["cut"]
+    ref = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool.copy()), bowl, _down_capture(depth))
+    tool[27:40, 0:120] = a["support"]  # 1,560 px against the knife's 592
+    got = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
+    assert got.grasp_part == "grasp" and got.grasp_point == pytest.approx(ref.grasp_point, abs=1e-9)
+    food = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), tool), _down_capture(depth))
+    assert food.grasp_part == "body"  # the item of a contain may be a food

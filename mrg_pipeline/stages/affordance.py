@@ -20,7 +20,9 @@ points, in the image and in the world, using only the recorded depth and camera 
   off at depth edges. A GT mask's grasp region is one such cluster (on paper.yaml's 45 oracle
   episodes no point moves).
   A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
-  whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``).
+  whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``);
+  not the subject of a tool's relation, which is a tool (paper-intra-11: a knife's crop grown
+  into a neighbour labelled ``support`` was grasped as a food, 52 mm off its handle).
   A body is the largest 8-connected blob of its mask (for its grasp, its points and a contain's
   functional part): a detector box wider than its food takes in a neighbour, whose pixels a
   learned mask labels too (paper-val-intra-28: a utensil's 708 px beside a banana's 1,210 turned
@@ -590,7 +592,7 @@ def affordance_points(
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, ("grasp", "wrap-grasp"))
     item = grasped.labels > 0
-    if g_name != "body" and food_mask(grasped):
+    if g_name != "body" and working_part(relation) != TOOL_ENDS and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
         g_region = grasp_piece(grasped, g_region, capture)
