@@ -79,11 +79,11 @@ def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
     h = round(0.6 * (spoon.y1 - spoon.y0))
     handle, head = Box(spoon.x0, spoon.y0, spoon.x1, spoon.y0 + h), Box(spoon.x0, spoon.y1 - h, spoon.x1, spoon.y1)
     assert not shows(method.segmenter.segment(cap, handle), ("scoop",))
-    grown = method.segment(cap, handle, ("scoop",))
+    grown = method.segment(cap, handle, (("scoop",),))
     assert shows(grown, ("scoop",)) and grown.box.y1 > handle.y1
     assert iou(grown.box, spoon) > 0.85 > iou(handle, spoon)
     assert grown.labels.shape == (int(grown.box.y1) - int(grown.box.y0) + 1, int(grown.box.x1) - int(grown.box.x0) + 1)
-    assert method.segment(cap, head, ("scoop",)).box == head
+    assert method.segment(cap, head, (("scoop",),)).box == head
     assert method.segment(cap, handle).box == handle
     cut_bowl = Box(bowl.x0, bowl.y0, bowl.x0 + round(0.6 * (bowl.x1 - bowl.x0)), bowl.y1)
     assert method.segment(cap, cut_bowl).box == cut_bowl

@@ -79,14 +79,14 @@ class LearnedMethod:
         with torch.no_grad():
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[str, ...] = ()) -> PartMask:
-        """AffNet's parts of ``box``. When ``needs`` names parts and they cover under
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
+        """AffNet's parts of ``box``. When a group of ``needs`` covers under
         :data:`NEEDED_FRACTION` of the object's labelled pixels (a box that stops short of a tool's
-        working end), the parts of ``box`` grown to the object's extent in depth instead
+        working end or handle), the parts of ``box`` grown to the object's extent in depth instead
         (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
         in ``box``). The mask's box is the one segmented."""
         mask = self.segmenter.segment(capture, box)
-        if not needs or shows(mask, needs):
+        if all(shows(mask, parts) for parts in needs):
             return mask
         grown = object_extent(capture, box, mask.labels > 0)
         return mask if grown == box else self.segmenter.segment(capture, grown)

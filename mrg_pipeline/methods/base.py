@@ -35,10 +35,11 @@ class Method(Protocol):
     def build_mrg(self, capture: Capture) -> Graph:
         """The MRG of the capture: nodes (boxes, scores) and every edge after triplet NMS."""
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[str, ...] = ()) -> PartMask:
-        """Affordance parts of the crop ``box`` of the capture. ``needs``: the parts the caller
-        needs from this object (the grasped tool's working part); a learned method whose crop
-        shows almost none of them segments the box grown to the object's extent instead."""
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
+        """Affordance parts of the crop ``box`` of the capture. ``needs``: groups of parts the
+        caller needs from this object (the grasped tool's working end, its handle:
+        :func:`~mrg_pipeline.stages.affordance.needed_parts`); a learned method whose crop shows
+        almost none of one group segments the box grown to the object's extent instead."""
 
 
 def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str | None = None,

@@ -26,7 +26,7 @@ class OracleMethod:
     def build_mrg(self, capture: Capture) -> Graph:
         return gt_graph(self.gt, method="oracle", threshold=0.5)
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[str, ...] = ()) -> PartMask:
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
         """The GT parts, inside ``box``, of the GT instance whose box overlaps it most (GT boxes
         are whole: ``needs`` is not used)."""
         if not self.gt.boxes:

@@ -155,6 +155,22 @@ def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
     return ends if int(ends.sum()) > 2 * int(own.sum()) else own
 
 
+#: The labels of a tool's handle (the grasp region's, :func:`_region`).
+HANDLE_PARTS = ("grasp", "wrap-grasp")
+
+
+def needed_parts(relation: Relation) -> tuple[tuple[str, ...], ...]:
+    """The groups of labels the grasped subject's crop must each show for ``relation``: its
+    :func:`working_part`, and for a tool's relation also its handle (:data:`HANDLE_PARTS`: a
+    detector box can stop short of a tool's handle as well as of its end; paper-inter-11's
+    cleaver box held its blade and 29 px of ``grasp``). None for contain (the subject is the
+    container, not grasped)."""
+    work = working_part(relation)
+    if work == TOOL_ENDS:
+        return (work, HANDLE_PARTS)
+    return (work,) if work else ()
+
+
 #: The target's affordance regions the effect point is taken from, in order of preference.
 EFFECT_PART = {
     Relation.SCOOP: ("contain", "pour"),
