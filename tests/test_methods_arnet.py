@@ -19,6 +19,7 @@ from mrg_pipeline.scene.spec import load_scene
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.world import World
 from mrg_pipeline.stages.capture import capture
+from mrg_pipeline.stages.affordance import HANDLE_PARTS, needed_parts
 from mrg_pipeline.stages.recognition import recognise
 from mrg_pipeline.types import Box, TaskRequest
 
@@ -87,3 +88,23 @@ def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
     assert method.segment(cap, handle).box == handle
     cut_bowl = Box(bowl.x0, bowl.y0, bowl.x0 + round(0.6 * (bowl.x1 - bowl.x0)), bowl.y1)
     assert method.segment(cap, cut_bowl).box == cut_bowl
+
+
+def test_a_tools_crop_that_lost_its_handle_is_grown_toward_it():
+    # relation-cut's knife (a vertical box, its handle at the top): a detection cut to its
+    # bottom half shows the blade and no handle (paper-inter-11's cleaver), and is grown in depth
+    # until the handle shows; cut to its bottom 60 % it shows some handle and stays as detected
+    spec = load_scene("relation-cut")
+    world = World(instantiate(spec), layout.camera_pose())
+    world.settle()
+    cap, gt = capture(world, np.random.default_rng(spec.seed))
+    method = make_method("arnet", gt)
+    knife = gt.boxes[spec.task.subject]
+    needs = needed_parts(spec.task.relation)
+    blade = Box(knife.x0, knife.y0 + round(0.5 * (knife.y1 - knife.y0)), knife.x1, knife.y1)
+    assert not shows(method.segmenter.segment(cap, blade), HANDLE_PARTS)
+    grown = method.segment(cap, blade, needs)
+    assert shows(grown, HANDLE_PARTS) and grown.box.y0 < blade.y0
+    assert iou(grown.box, knife) > 0.7 > iou(blade, knife) + 0.15
+    longer = Box(knife.x0, knife.y0 + round(0.4 * (knife.y1 - knife.y0)), knife.x1, knife.y1)
+    assert method.segment(cap, longer, needs).box == longer

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, FUNCTIONAL_PART, HEAD_TABLE_FRACTION,
-                                            TOOL_ENDS, AffordanceError, PartMask, affordance_points, depth_connected,
-                                            functional_region, region_point, working_part)
+from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, FUNCTIONAL_PART, HANDLE_PARTS,
+                                            HEAD_TABLE_FRACTION, TOOL_ENDS, AffordanceError, PartMask, affordance_points,
+                                            depth_connected, functional_region, needed_parts, region_point,
+                                            working_part)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -441,3 +442,11 @@ def test_a_tool_mostly_labelled_support_is_still_grasped_at_its_handle():
     assert got.grasp_part == "grasp" and got.grasp_point == pytest.approx(ref.grasp_point, abs=1e-9)
     food = affordance_points(Relation.CONTAIN, bowl, PartMask(Box(20, 20, 139, 59), tool), _down_capture(depth))
     assert food.grasp_part == "body"  # the item of a contain may be a food
+
+
+def test_the_parts_a_grasped_subjects_crop_must_show():
+    # a tool: its working end (any tool-end label) and its handle; a container: its working
+    # part; contain's subject is the container, not grasped: nothing
+    assert needed_parts(Relation.CUT) == needed_parts(Relation.SCOOP) == (TOOL_ENDS, HANDLE_PARTS)
+    assert needed_parts(Relation.POUR) == (FUNCTIONAL_PART[Relation.POUR],)
+    assert needed_parts(Relation.CONTAIN) == ()
