@@ -67,15 +67,20 @@ def test_arnet_recognises_the_task_of_a_rendered_scene(scene_name):
     assert edge.relation is t.relation and edge.score >= graph.threshold
 
 
+def _relation_scene(name: str):
+    """A relation test scene's spec, settled capture, GT and the shipped arnet method."""
+    spec = load_scene(name)
+    world = World(instantiate(spec), layout.camera_pose())
+    world.settle()
+    cap, gt = capture(world, np.random.default_rng(spec.seed))
+    return spec, cap, gt, make_method("arnet", gt)
+
+
 def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
     # relation-scoop's spoon (a vertical box, its head at the bottom): a detection cut to its
     # top 60 % shows no head, and the crop is grown in depth until it does; one cut to the
     # bottom 60 % shows the head and is segmented as detected, as is every box asked for no part
-    spec = load_scene("relation-scoop")
-    world = World(instantiate(spec), layout.camera_pose())
-    world.settle()
-    cap, gt = capture(world, np.random.default_rng(spec.seed))
-    method = make_method("arnet", gt)
+    spec, cap, gt, method = _relation_scene("relation-scoop")
     spoon, bowl = gt.boxes[spec.task.subject], gt.boxes[spec.task.object]
     h = round(0.6 * (spoon.y1 - spoon.y0))
     handle, head = Box(spoon.x0, spoon.y0, spoon.x1, spoon.y0 + h), Box(spoon.x0, spoon.y1 - h, spoon.x1, spoon.y1)
@@ -94,11 +99,7 @@ def test_a_tools_crop_that_lost_its_handle_is_grown_toward_it():
     # relation-cut's knife (a vertical box, its handle at the top): a detection cut to its
     # bottom half shows the blade and no handle (paper-inter-11's cleaver), and is grown in depth
     # until the handle shows; cut to its bottom 60 % it shows some handle and stays as detected
-    spec = load_scene("relation-cut")
-    world = World(instantiate(spec), layout.camera_pose())
-    world.settle()
-    cap, gt = capture(world, np.random.default_rng(spec.seed))
-    method = make_method("arnet", gt)
+    spec, cap, gt, method = _relation_scene("relation-cut")
     knife = gt.boxes[spec.task.subject]
     needs = needed_parts(spec.task.relation)
     blade = Box(knife.x0, knife.y0 + round(0.5 * (knife.y1 - knife.y0)), knife.x1, knife.y1)
