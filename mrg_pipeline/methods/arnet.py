@@ -45,9 +45,11 @@ def load_segmenter(path: str | Path | None = None):
 
 
 #: The fraction of a grasped tool's labelled pixels under which its crop has lost its working
-#: part. On the shipped AR-Net's crops of the recognised scoops, pours and cuts of paper,
-#: paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut short of a ladle's head,
-#: blades that AffNet labels as handle), then 6.3 % and more (pours 27–35 %).
+#: part (or, for a tool, its handle). On the shipped AR-Net's crops of the recognised scoops,
+#: pours and cuts of paper, paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut
+#: short of a ladle's head, blades that AffNet labels as handle), then 6.3 % and more (pours
+#: 27–35 %); a tool's handle 0.3–4.1 % on 3 (a cleaver's box that held only its blade), then
+#: 6.9 % and more.
 NEEDED_FRACTION = 0.05
 
 

@@ -133,13 +133,20 @@ FUNCTIONAL_PART = {
 #: (paper-val's intra knives: blades labelled ``scoop`` and ``wipe``, 0–12 % ``cut``, so the
 #: blade measured 4–27 mm in half length against its GT's 73–79). :func:`functional_region`.
 TOOL_ENDS = ("scoop", "cut", "wipe")
+#: The labels of a tool's handle (the grasp region's, :func:`_region`).
+HANDLE_PARTS = ("grasp", "wrap-grasp")
+
+
+def tool_relation(relation: Relation) -> bool:
+    """Whether the relation's grasped subject is a tool: a handle and a working end (scoop,
+    cut, wipe), never a food nor a container."""
+    return bool(set(FUNCTIONAL_PART[relation]) & set(TOOL_ENDS))
 
 
 def working_part(relation: Relation) -> tuple[str, ...]:
     """The labels that can show the grasped object's working end for ``relation``: its
     :data:`FUNCTIONAL_PART`, widened to all of :data:`TOOL_ENDS` for a tool's relation."""
-    names = FUNCTIONAL_PART[relation]
-    return TOOL_ENDS if set(names) & set(TOOL_ENDS) else names
+    return TOOL_ENDS if tool_relation(relation) else FUNCTIONAL_PART[relation]
 
 
 def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
@@ -155,20 +162,15 @@ def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
     return ends if int(ends.sum()) > 2 * int(own.sum()) else own
 
 
-#: The labels of a tool's handle (the grasp region's, :func:`_region`).
-HANDLE_PARTS = ("grasp", "wrap-grasp")
-
-
 def needed_parts(relation: Relation) -> tuple[tuple[str, ...], ...]:
     """The groups of labels the grasped subject's crop must each show for ``relation``: its
     :func:`working_part`, and for a tool's relation also its handle (:data:`HANDLE_PARTS`: a
     detector box can stop short of a tool's handle as well as of its end; paper-inter-11's
     cleaver box held its blade and 29 px of ``grasp``). None for contain (the subject is the
     container, not grasped)."""
-    work = working_part(relation)
-    if work == TOOL_ENDS:
-        return (work, HANDLE_PARTS)
-    return (work,) if work else ()
+    if tool_relation(relation):
+        return (TOOL_ENDS, HANDLE_PARTS)
+    return (FUNCTIONAL_PART[relation],) if FUNCTIONAL_PART[relation] else ()
 
 
 #: The target's affordance regions the effect point is taken from, in order of preference.
@@ -606,9 +608,9 @@ def affordance_points(
     """Grasp point/axis and effect point for ``subject —relation→ obj`` (module docstring)."""
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
-    g_region, g_name = _region(grasped, ("grasp", "wrap-grasp"))
+    g_region, g_name = _region(grasped, HANDLE_PARTS)
     item = grasped.labels > 0
-    if g_name != "body" and working_part(relation) != TOOL_ENDS and food_mask(grasped):  # a tool is no food
+    if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
         g_region = grasp_piece(grasped, g_region, capture)
@@ -626,7 +628,7 @@ def affordance_points(
         f_region = item
     elif f_names and not f_region.any() and g_name != "body":
         # no working-end label seen: the tool's working end is what is not its handle
-        f_region = (grasped.labels > 0) & ~np.isin(grasped.labels, [AFFORDANCES.index("grasp"), AFFORDANCES.index("wrap-grasp")])
+        f_region = item & ~np.isin(grasped.labels, [AFFORDANCES.index(n) for n in HANDLE_PARTS])
     f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
