@@ -500,15 +500,10 @@ def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: f
 GRASP_LINK = 0.045
 
 
-def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture,
-                footprint: tuple[np.ndarray, float] | None = None) -> np.ndarray:
+def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndarray:
     """The grasp region cleaned (module docstring): its pixels with depth, without the pieces
     :func:`depth_connected` drops, reduced to the cluster of its 3-D points (single linkage at
-    :data:`GRASP_LINK`) with the most pixels. With a held container's ``footprint`` (centre,
-    radius), a largest cluster with no point outside it gives way to the largest that has 3 (a
-    handle sticks out of its body; a ``grasp`` label on the body's wall is a stray:
-    paper-val-intra-30's pot, a stripe across its front wall larger than its far handle's
-    piece). The region unchanged when nothing of it has depth."""
+    :data:`GRASP_LINK`) with the most pixels. The region unchanged when nothing of it has depth."""
     from scipy.spatial import cKDTree
 
     kept = depth_connected(mask, region, capture)
@@ -518,13 +513,7 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture,
     pts, _ = lift_pixels(u + mask.box.x0, v + mask.box.y0, capture)
     pairs = cKDTree(pts).query_pairs(GRASP_LINK, output_type="ndarray")
     cluster = _components(len(pts), pairs[:, 0], pairs[:, 1])
-    sizes = np.bincount(cluster)
-    best = int(np.argmax(sizes))
-    if footprint is not None:
-        outside = np.linalg.norm(pts[:, :2] - np.asarray(footprint[0])[:2], axis=1) > footprint[1]
-        reaching = np.nonzero(np.bincount(cluster[outside], minlength=sizes.size) >= 3)[0]
-        if reaching.size and best not in reaching:
-            best = int(reaching[np.argmax(sizes[reaching])])
+    best = int(np.argmax(np.bincount(cluster)))
     out = np.zeros_like(region)
     out[v[cluster == best], u[cluster == best]] = True
     return out
@@ -620,7 +609,7 @@ def affordance_points(
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, HANDLE_PARTS)
-    g_label, item = g_region, grasped.labels > 0
+    item = grasped.labels > 0
     if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
@@ -664,12 +653,6 @@ def affordance_points(
         body = _points(grasped, depth_connected(grasped, body_region, capture), capture)
         if len(body):
             body_radius = float(np.percentile(np.linalg.norm(body[:, :2] - held_center[:2], axis=1), 99))
-    if g_name == "grasp" and body_radius > 0:  # a held container's handle sticks out of its body
-        handle = grasp_piece(grasped, g_label, capture, (held_center, body_radius))
-        if not np.array_equal(handle, g_region):
-            g_region = handle
-            grasp_px, grasp_pt = _middle(grasped, _largest_blob(g_region), capture, choice)
-            g_pts = _points(grasped, g_region, capture)
     axis_pts = g_pts
     if g_name == "grasp" and body_radius > 0 and len(g_pts):
         # a container's handle: the axis of its points outside the body's footprint (docstring)
