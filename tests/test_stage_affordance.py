@@ -450,15 +450,3 @@ def test_the_parts_a_grasped_subjects_crop_must_show():
     assert needed_parts(Relation.CUT) == needed_parts(Relation.SCOOP) == (TOOL_ENDS, HANDLE_PARTS)
     assert needed_parts(Relation.POUR) == (FUNCTIONAL_PART[Relation.POUR],)
     assert needed_parts(Relation.CONTAIN) == ()
-
-
-def test_a_tool_with_almost_no_handle_label_is_held_by_what_is_not_its_working_end():
-    # paper-intra-11: a knife's handle labelled support, its blade scoop, 4 px grasp at the root
-    a, depth, tool, bowl = _tool_scene()
-    ref = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool.copy()), bowl, _down_capture(depth))
-    tool[18:22, 2:60] = a["support"]
-    tool[18:20, 58:60] = a["grasp"]
-    got = affordance_points(Relation.CUT, PartMask(Box(20, 20, 139, 59), tool), bowl, _down_capture(depth))
-    assert got.grasp_part == "grasp"
-    assert got.grasp_point == pytest.approx(ref.grasp_point, abs=0.003)  # the handle's middle, not its root
-    assert abs(got.grasp_axis[0]) > 0.99

@@ -15,12 +15,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from mrg_pipeline.models.checkpoint import load_arnet
-from mrg_pipeline.stages.affordance import PartMask, shows
+from mrg_pipeline.stages.affordance import PartMask
 from mrg_pipeline.stages.extent import object_extent
-from mrg_pipeline.types import Box, Capture, GroundTruth, Graph
+from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "models" / "checkpoints"
 DEFAULT_VARIANT = "att+ct"
@@ -43,6 +44,21 @@ def load_segmenter(path: str | Path | None = None):
     return AffordanceSegmenter.load(path)
 
 
+#: The fraction of a grasped tool's labelled pixels under which its crop has lost its working
+#: part (or, for a tool, its handle). On the shipped AR-Net's crops of the recognised scoops,
+#: pours and cuts of paper, paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut
+#: short of a ladle's head, blades that AffNet labels as handle), then 6.3 % and more (pours
+#: 27–35 %); a tool's handle 0.3–4.1 % on 3 (a cleaver's box that held only its blade), then
+#: 6.9 % and more.
+NEEDED_FRACTION = 0.05
+
+
+def shows(mask: PartMask, parts: tuple[str, ...]) -> bool:
+    """Whether ``parts`` cover at least :data:`NEEDED_FRACTION` of the mask's labelled pixels."""
+    labels = np.asarray(mask.labels)
+    labelled = int((labels > 0).sum())
+    needed = sum(int((labels == AFFORDANCES.index(p)).sum()) for p in parts)
+    return labelled > 0 and needed >= NEEDED_FRACTION * labelled
 
 
 class LearnedMethod:
@@ -67,9 +83,8 @@ class LearnedMethod:
 
     def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
         """AffNet's parts of ``box``. When a group of ``needs`` covers under
-        :data:`~mrg_pipeline.stages.affordance.NEEDED_FRACTION` of the object's labelled pixels
-        (a box that stops short of a tool's working end or handle), the parts of ``box`` grown to
-        the object's extent in depth instead
+        :data:`NEEDED_FRACTION` of the object's labelled pixels (a box that stops short of a tool's
+        working end or handle), the parts of ``box`` grown to the object's extent in depth instead
         (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
         in ``box``). The mask's box is the one segmented."""
         mask = self.segmenter.segment(capture, box)

@@ -22,11 +22,7 @@ points, in the image and in the world, using only the recorded depth and camera 
   A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
   whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``);
   not the subject of a tool's relation, which is a tool (paper-intra-11: a knife's crop grown
-  into a neighbour labelled ``support`` was grasped as a food, 52 mm off its handle). A tool
-  whose handle labels cover under :data:`NEEDED_FRACTION` of its mask has its handle in its
-  pixels that are not its working end (:data:`TOOL_ENDS`), as a working end missing its label
-  is what is not the handle (paper-intra-11's handle was labelled ``support``, with 4 px of
-  ``grasp`` at the blade's root).
+  into a neighbour labelled ``support`` was grasped as a food, 52 mm off its handle).
   A body is the largest 8-connected blob of its mask (for its grasp, its points and a contain's
   functional part): a detector box wider than its food takes in a neighbour, whose pixels a
   learned mask labels too (paper-val-intra-28: a utensil's 708 px beside a banana's 1,210 turned
@@ -164,24 +160,6 @@ def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
     own = np.isin(labels, [AFFORDANCES.index(n) for n in FUNCTIONAL_PART[relation]])
     ends = np.isin(labels, [AFFORDANCES.index(n) for n in working_part(relation)])
     return ends if int(ends.sum()) > 2 * int(own.sum()) else own
-
-
-#: The fraction of a grasped tool's labelled pixels under which its crop has lost its working
-#: part (or, for a tool, its handle). On the shipped AR-Net's crops of the recognised scoops,
-#: pours and cuts of paper, paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut
-#: short of a ladle's head, blades that AffNet labels as handle), then 6.3 % and more (pours
-#: 27–35 %); a tool's handle 0.3–4.1 % on 3 (a cleaver's box that held only its blade), then
-#: 6.9 % and more; after growth, a tool's handle under it is taken from its other pixels
-#: (:func:`affordance_points`).
-NEEDED_FRACTION = 0.05
-
-
-def shows(mask: PartMask, parts: tuple[str, ...]) -> bool:
-    """Whether ``parts`` cover at least :data:`NEEDED_FRACTION` of the mask's labelled pixels."""
-    labels = np.asarray(mask.labels)
-    labelled = int((labels > 0).sum())
-    needed = sum(int((labels == AFFORDANCES.index(p)).sum()) for p in parts)
-    return labelled > 0 and needed >= NEEDED_FRACTION * labelled
 
 
 def needed_parts(relation: Relation) -> tuple[tuple[str, ...], ...]:
@@ -632,11 +610,6 @@ def affordance_points(
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, HANDLE_PARTS)
     item = grasped.labels > 0
-    if tool_relation(relation) and not shows(grasped, HANDLE_PARTS):
-        # (almost) no handle label on a tool: its handle is what is not its working end (docstring)
-        rest = item & ~np.isin(grasped.labels, [AFFORDANCES.index(n) for n in TOOL_ENDS])
-        if rest.any():
-            g_region, g_name = rest, "grasp"
     if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
