@@ -10,7 +10,7 @@ from mrg_pipeline.methods import make_method
 from mrg_pipeline.stages.affordance import (CONTENTS_MIN_PIXELS, EFFECT_KEEP_FRACTION, FUNCTIONAL_PART, HANDLE_PARTS,
                                             HEAD_TABLE_FRACTION, TOOL_ENDS, AffordanceError, PartMask, affordance_points,
                                             depth_connected, functional_region, needed_parts, region_point,
-                                            without, working_part)
+                                            working_part)
 from mrg_pipeline.types import AFFORDANCES, Box, CameraIntrinsics, Capture, Pose, Relation
 
 
@@ -450,20 +450,3 @@ def test_the_parts_a_grasped_subjects_crop_must_show():
     assert needed_parts(Relation.CUT) == needed_parts(Relation.SCOOP) == (TOOL_ENDS, HANDLE_PARTS)
     assert needed_parts(Relation.POUR) == (FUNCTIONAL_PART[Relation.POUR],)
     assert needed_parts(Relation.CONTAIN) == ()
-
-
-def test_a_tools_crop_that_reaches_over_its_target_leaves_the_targets_pixels_to_it():
-    # paper-val-seen-25: the spoon's crop held the pan's handle, labelled grasp by both masks
-    a, depth, tool, bowl = _tool_scene()
-    ref = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 139, 59), tool.copy()), bowl, _down_capture(depth))
-    wide = np.zeros((40, 300), np.uint8)
-    wide[:, :120] = tool
-    wide[10:30, 180:270] = a["grasp"]  # the target's handle (image x 200-289), 1,800 px against 232
-    pan = np.zeros((60, 140), np.uint8)
-    pan[20:40, 0:90] = a["grasp"]
-    pan[5:55, 95:140] = a["contain"]
-    target = PartMask(Box(200, 10, 339, 69), pan)
-    got = affordance_points(Relation.SCOOP, PartMask(Box(20, 20, 319, 59), wide), target, _down_capture(depth))
-    assert got.grasp_point == pytest.approx(ref.grasp_point, abs=1e-9)
-    assert without(PartMask(Box(20, 20, 319, 59), wide), target).labels[:, 180:].max() == 0
-    assert without(bowl, target) is bowl  # no overlap

@@ -19,9 +19,6 @@ points, in the image and in the world, using only the recorded depth and camera 
   pinch failed), so only the largest cluster of its 3-D points is kept, without the pieces cut
   off at depth edges. A GT mask's grasp region is one such cluster (on paper.yaml's 45 oracle
   episodes no point moves).
-  A tool's mask first loses the pixels its target's mask labels too (:func:`without`: its crop
-  reached over the target; paper-val-seen-25's spoon crop held the pan's handle, labelled
-  ``grasp``, and was grasped there, 9 cm from its own handle).
   A grasped object whose mask is mostly ``support`` (the foods' label, DESIGN §3) is a food
   whatever else a learned mask put on it (:func:`food_mask`): it is grasped as one (``body``);
   not the subject of a tool's relation, which is a tool (paper-intra-11: a knife's crop grown
@@ -218,19 +215,6 @@ class PartMask:
 
     box: Box
     labels: np.ndarray  # (h, w) uint8
-
-
-def without(mask: PartMask, other: PartMask) -> PartMask:
-    """``mask`` without the pixels that ``other`` labels too, where their crops overlap (a pixel
-    is one object's); ``mask`` itself when nothing of it would be left."""
-    mx, my, ox, oy = int(mask.box.x0), int(mask.box.y0), int(other.box.x0), int(other.box.y0)
-    (mh, mw), (oh, ow) = mask.labels.shape, other.labels.shape
-    x0, y0, x1, y1 = max(mx, ox), max(my, oy), min(mx + mw, ox + ow), min(my + mh, oy + oh)
-    if x1 <= x0 or y1 <= y0:
-        return mask
-    labels = np.array(mask.labels, copy=True)
-    labels[y0 - my:y1 - my, x0 - mx:x1 - mx][other.labels[y0 - oy:y1 - oy, x0 - ox:x1 - ox] > 0] = 0
-    return PartMask(mask.box, labels) if labels.any() else mask
 
 
 @dataclass(frozen=True)
@@ -624,8 +608,6 @@ def affordance_points(
     """Grasp point/axis and effect point for ``subject —relation→ obj`` (module docstring)."""
     grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
-    if tool_relation(relation):  # a tool's crop that reaches over its target takes in its parts
-        grasped = without(grasped, target)
     g_region, g_name = _region(grasped, HANDLE_PARTS)
     item = grasped.labels > 0
     if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
