@@ -312,7 +312,7 @@ def test_a_handles_axis_is_taken_outside_the_held_containers_body():
 
 def _bowl_with_beads(a):
     """A down-looking capture (2 mm a pixel) of a target bowl, a 60-px disc: its ``contain``
-    interior seen 10 mm up (the floor), its ``pour`` rim ring 50 mm up, a 12×12-px bed of beads
+    interior seen 10 mm up (the floor), its ``pour`` rim ring 50 mm up, a 16×16-px bed of beads
     in the middle 20 mm up. Returns the depth, the GT-like mask (the beads are holes) and the box."""
     depth = np.full((240, 400), 1.0)
     yy, xx = np.mgrid[:60, :60]
@@ -324,25 +324,26 @@ def _bowl_with_beads(a):
     crop = depth[100:160, 300:360]
     crop[r < 26] = 0.99
     crop[(r >= 26) & (r < 30)] = 0.95
-    crop[24:36, 24:36] = 0.98  # the beads
-    mask[24:36, 24:36] = 0
+    crop[22:38, 22:38] = 0.98  # the beads
+    mask[22:38, 22:38] = 0
     return depth, mask, box, r
 
 
 def test_contents_are_one_patch_not_a_learned_masks_stray_rim_pixels():
-    # GT-like: the bed of beads is one 144-px hole over the bowl's floor: the contents, 20 mm up
+    # GT-like: the bed of beads is one 256-px hole over the bowl's floor: the contents, 20 mm up
     a, _, tool, _ = _tool_scene()
     depth, gt, box, r = _bowl_with_beads(a)
     sub = PartMask(Box(20, 20, 139, 59), tool)
     ref = affordance_points(Relation.SCOOP, sub, PartMask(box, gt), _down_capture(depth))
     assert ref.contents_point is not None and ref.contents_point[2] == pytest.approx(0.02, abs=1e-6)
-    # a learned mask labels the beads "contain" and leaves 36 single pixels unlabelled just
-    # inside the rim, on the wall 40 mm up: 36 ≥ CONTENTS_MIN_PIXELS, but no patch is a body,
-    # so none is seen (their centroid would put the bed's surface 40 mm up)
+    # a learned mask labels the beads "contain" and leaves isolated single pixels unlabelled
+    # over the floor, seen 40 mm up (as a wok's strays are seen at its rim), as many as
+    # CONTENTS_MIN_PIXELS: no patch is a body, so none is seen (their centroid would put the
+    # bed's surface 40 mm up)
     learned = gt.copy()
-    learned[24:36, 24:36] = a["contain"]
-    ring = np.argwhere((r >= 23) & (r < 25.5))
-    strays = ring[::max(1, len(ring) // 36)][:36]
+    learned[22:38, 22:38] = a["contain"]
+    lattice = (np.indices(r.shape) % 2 == 0).all(axis=0)  # no two 8-connected
+    strays = np.argwhere(lattice & (r >= 14) & (r < 25.5))[:CONTENTS_MIN_PIXELS]
     crop = depth[100:160, 300:360]
     for y, x in strays:
         learned[y, x] = 0
@@ -355,8 +356,8 @@ def test_contents_are_one_patch_not_a_learned_masks_stray_rim_pixels():
     assert got.contents_point is None
     # one patch of CONTENTS_MIN_PIXELS hole pixels beside those strays is seen, and the
     # centroid is of all of them (as before: a GT bed with crumbs beside it keeps its point)
-    learned[28:33, 28:32] = 0  # 20 px
-    crop[28:33, 28:32] = 0.98
+    learned[23:37, 23:38] = 0  # 210 px
+    crop[23:37, 23:38] = 0.98
     both = affordance_points(Relation.SCOOP, sub, PartMask(box, learned), _down_capture(depth))
     assert both.contents_point is not None
     assert 0.02 < both.contents_point[2] < 0.04

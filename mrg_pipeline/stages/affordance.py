@@ -455,8 +455,14 @@ def opening_without_spout(rim: np.ndarray, top: float) -> tuple[np.ndarray, floa
     return circle
 
 
-#: Fewest hole pixels over a target's opening that count as seen contents.
-CONTENTS_MIN_PIXELS = 20
+#: Fewest pixels of one patch of holes over a target's opening that count as seen contents. A
+#: bed of beads is one patch of thousands (GT masks on paper.yaml's and paper-val's scoops:
+#: 3274–4787 px in a wok; AffNet's own bed on paper-seen-05: 1143); the stray holes AffNet
+#: leaves when it labels a wok's beads ``contain`` are patches of 5–37 px at the rim's height
+#: (paper-inter-13: 21 px at z 57 mm under a 58 mm rim; paper-val-inter-01: 37 px at its 63 mm
+#: rim), which at 20 px were seen, and the dip stopped 30 mm under the rim, 18–24 mm over the
+#: oracle's.
+CONTENTS_MIN_PIXELS = 200
 
 
 def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: float, rim: float,
@@ -468,12 +474,11 @@ def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: f
     patch); a learned mask that labels the beads as the container (``contain``, ``pour``) leaves
     out of it only stray pixels along its rim, in patches of a few pixels (5 of paper.yaml's 7
     recognised arnet scoops: 10–54 such pixels, in patches of at most 12, mostly at 0.8–1.0 of
-    the opening's radius, near the rim's height; paper-inter-13's left a 76-pixel patch of
-    beads unlabelled, which is seen), whose centroid put the bed's surface at the rim: paper-seen-13's at
-    75.6 mm in an 82 mm pot and paper-inter-01's at 60.8 mm under a 62 mm rim, and the scoop
-    dipped 30 mm under that, 35 mm over the beads. Each GT mask's contents on paper.yaml's
-    scoops are one patch of 1149–4387 pixels (with patches of ≤ 22 beside it), so no GT
-    contents point moves."""
+    the opening's radius, near the rim's height), whose centroid put the bed's surface at the
+    rim: paper-seen-13's at 75.6 mm in an 82 mm pot and paper-inter-01's at 60.8 mm under a
+    62 mm rim, and the scoop dipped 30 mm under that, 35 mm over the beads. Each GT mask's
+    contents on paper.yaml's scoops are one patch of 1149–4387 pixels (with patches of ≤ 22
+    beside it), so no GT contents point moves."""
     holes = target.labels == 0
     if not holes.any() or radius <= 0:
         return None
