@@ -11,7 +11,8 @@ import pytest
 
 from mrg_pipeline.boxes import iou
 from mrg_pipeline.methods import make_method
-from mrg_pipeline.methods.arnet import DEFAULT_VARIANT, default_checkpoint, shows
+from mrg_pipeline.methods.arnet import (DEFAULT_VARIANT, HANDLE_FRACTION, WORKING_END_FRACTION, default_checkpoint,
+                                        shows)
 from mrg_pipeline.models.arnet import VARIANTS
 from mrg_pipeline.models.checkpoint import file_hash, load_arnet, load_checkpoint
 from mrg_pipeline.scene.instantiate import instantiate
@@ -19,9 +20,9 @@ from mrg_pipeline.scene.spec import load_scene
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.world import World
 from mrg_pipeline.stages.capture import capture
-from mrg_pipeline.stages.affordance import HANDLE_PARTS, needed_parts
+from mrg_pipeline.stages.affordance import HANDLE_PARTS, TOOL_ENDS, PartMask, needed_parts
 from mrg_pipeline.stages.recognition import recognise
-from mrg_pipeline.types import Box, TaskRequest
+from mrg_pipeline.types import AFFORDANCES, Box, TaskRequest
 
 
 def test_shipped_checkpoint_is_small_and_described_by_its_sidecar():
@@ -93,6 +94,23 @@ def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
     assert method.segment(cap, handle).box == handle
     cut_bowl = Box(bowl.x0, bowl.y0, bowl.x0 + round(0.6 * (bowl.x1 - bowl.x0)), bowl.y1)
     assert method.segment(cap, cut_bowl).box == cut_bowl
+
+
+def test_a_working_end_must_cover_more_of_the_crop_than_a_handle():
+    # 1000 labelled pixels: a ladle's head on 8 % of them (paper-val-inter-13's box: 6.3 %) is
+    # cut short, a cleaver's handle on 8 % (paper-val's: 6.9, 7.9 %) is shown
+    assert HANDLE_FRACTION < 0.08 < WORKING_END_FRACTION
+    labels = np.full((20, 50), AFFORDANCES.index("grasp"), np.uint8)
+    labels.reshape(-1)[:80] = AFFORDANCES.index("scoop")
+    head = PartMask(Box(0, 0, 49, 19), labels)
+    assert not shows(head, TOOL_ENDS) and shows(head, HANDLE_PARTS)
+    labels = np.full((20, 50), AFFORDANCES.index("cut"), np.uint8)
+    labels.reshape(-1)[:80] = AFFORDANCES.index("grasp")
+    cleaver = PartMask(Box(0, 0, 49, 19), labels)
+    assert shows(cleaver, TOOL_ENDS) and shows(cleaver, HANDLE_PARTS)
+    labels.reshape(-1)[:] = AFFORDANCES.index("cut")
+    labels.reshape(-1)[:40] = AFFORDANCES.index("grasp")  # 4 %: a box that held only the blade
+    assert not shows(PartMask(Box(0, 0, 49, 19), labels), HANDLE_PARTS)
 
 
 def test_a_tools_crop_that_lost_its_handle_is_grown_toward_it():

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from mrg_pipeline.models.checkpoint import load_arnet
-from mrg_pipeline.stages.affordance import PartMask
+from mrg_pipeline.stages.affordance import HANDLE_PARTS, PartMask
 from mrg_pipeline.stages.extent import object_extent
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, GroundTruth, Graph
 
@@ -45,20 +45,30 @@ def load_segmenter(path: str | Path | None = None):
 
 
 #: The fraction of a grasped tool's labelled pixels under which its crop has lost its working
-#: part (or, for a tool, its handle). On the shipped AR-Net's crops of the recognised scoops,
-#: pours and cuts of paper, paper-val and paper-fresh, the part covers 0–1.5 % on 11 (five cut
-#: short of a ladle's head, blades that AffNet labels as handle), then 6.3 % and more (pours
-#: 27–35 %); a tool's handle 0.3–4.1 % on 3 (a cleaver's box that held only its blade), then
-#: 6.9 % and more.
-NEEDED_FRACTION = 0.05
+#: part. On the shipped AR-Net's crops of paper-val's recognised scoops and cuts the part covers
+#: 0 % (four ladles' boxes cut short of the head) or 6.3 % (paper-val-inter-13's ladle: its head
+#: 86 px, measured 4 mm long against the GT's 32, 0 beads where the oracle's carried some), then
+#: 24.9 % and more (pours 27–35 % on paper, paper-val and paper-fresh). At 5 % (a361ad4 to
+#: 7b199da) that ladle was not grown.
+WORKING_END_FRACTION = 0.12
+#: The same for a tool's handle (``HANDLE_PARTS``): a cleaver's handle is small beside its blade
+#: (6.9 and 7.9 % of paper-val's two recognised cleavers), a box that held only the blade
+#: 0.3–4.1 % (paper-inter-11's: 29 px).
+HANDLE_FRACTION = 0.05
+
+
+def needed_fraction(parts: tuple[str, ...]) -> float:
+    """The share of a crop's labelled pixels that ``parts`` must cover (:data:`HANDLE_FRACTION`
+    for the handle, else :data:`WORKING_END_FRACTION`)."""
+    return HANDLE_FRACTION if tuple(parts) == tuple(HANDLE_PARTS) else WORKING_END_FRACTION
 
 
 def shows(mask: PartMask, parts: tuple[str, ...]) -> bool:
-    """Whether ``parts`` cover at least :data:`NEEDED_FRACTION` of the mask's labelled pixels."""
+    """Whether ``parts`` cover at least :func:`needed_fraction` of the mask's labelled pixels."""
     labels = np.asarray(mask.labels)
     labelled = int((labels > 0).sum())
     needed = sum(int((labels == AFFORDANCES.index(p)).sum()) for p in parts)
-    return labelled > 0 and needed >= NEEDED_FRACTION * labelled
+    return labelled > 0 and needed >= needed_fraction(parts) * labelled
 
 
 class LearnedMethod:
@@ -83,7 +93,7 @@ class LearnedMethod:
 
     def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
         """AffNet's parts of ``box``. When a group of ``needs`` covers under
-        :data:`NEEDED_FRACTION` of the object's labelled pixels (a box that stops short of a tool's
+        :func:`needed_fraction` of the object's labelled pixels (a box that stops short of a tool's
         working end or handle), the parts of ``box`` grown to the object's extent in depth instead
         (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
         in ``box``). The mask's box is the one segmented."""
