@@ -99,10 +99,10 @@ points, in the image and in the world, using only the recorded depth and camera 
 * **Contents** of a target container (:func:`contents_point`): the pixels of the target's crop
   that are not the target's (its mask's holes: what lies in it) whose depth lifts to a point
   over its opening, above its floor and below its rim; their centroid, where one 8-connected
-  patch of them is a body (:data:`CONTENTS_MIN_PIXELS`): a learned mask that labels the beads
+  patch of them is a bed (:data:`CONTENTS_MIN_PIXELS`): a learned mask that labels the beads
   as the container leaves only stray pixels along its rim unlabelled, whose centroid put the
-  bed's surface at the rim (paper-seen-13, -inter-01: the dip went 30 mm under that, 35 mm over
-  the beads); then none is seen, as in a deep pot. Beads settle to one side of a bowl (the scoop
+  bed's surface at the rim (paper-seen-13, -inter-01, -inter-13: the dip went 30 mm under that,
+  18–35 mm over the beads); then none is seen, as in a deep pot. Beads settle to one side of a bowl (the scoop
   primitive takes the contents' height for the bed's surface).
 """
 
