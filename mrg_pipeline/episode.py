@@ -41,7 +41,7 @@ from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.robot_description import build_urdf
 from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World
-from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, affordance_points, grasped_role, needed_parts
+from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, affordance_points, needed_parts
 from mrg_pipeline.stages.capture import capture, sense
 from mrg_pipeline.stages.execute import execute
 from mrg_pipeline.stages.motion import observed_obstacles, plan_motion
@@ -255,10 +255,8 @@ class _Episode:
         else:
             try:
                 relation = scene.task.relation  # the subject is the grasped tool, except for contain (no part)
-                held = grasped_role(relation)  # the other is the target, whose crop must hold all of it
-                points = affordance_points(relation,
-                                           method.segment(cap, recog.subject_box, needed_parts(relation), whole=held != "subject"),
-                                           method.segment(cap, recog.object_box, whole=held != "object"), cap, self.point_choice)
+                points = affordance_points(relation, method.segment(cap, recog.subject_box, needed_parts(relation)),
+                                           method.segment(cap, recog.object_box), cap, self.point_choice)
             except AffordanceError as err:
                 rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
                 end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),

@@ -94,10 +94,6 @@ def test_a_tools_crop_that_lost_its_working_part_is_grown_back_to_it():
     assert method.segment(cap, handle).box == handle
     cut_bowl = Box(bowl.x0, bowl.y0, bowl.x0 + round(0.6 * (bowl.x1 - bowl.x0)), bowl.y1)
     assert method.segment(cap, cut_bowl).box == cut_bowl
-    # the target's crop is asked for whole: the cut bowl grows back, the GT box stays
-    whole = method.segment(cap, cut_bowl, whole=True)
-    assert whole.box.x1 > cut_bowl.x1 and iou(whole.box, bowl) > 0.85 > iou(cut_bowl, bowl)
-    assert method.segment(cap, bowl, whole=True).box == bowl
 
 
 def test_a_working_end_must_cover_more_of_the_crop_than_a_handle():

@@ -91,16 +91,14 @@ class LearnedMethod:
         with torch.no_grad():
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = (),
-                whole: bool = False) -> PartMask:
-        """AffNet's parts of ``box``. When ``whole`` (a target) or when a group of ``needs`` covers
-        under :func:`needed_fraction` of the object's labelled pixels (a box that stops short of a
-        tool's working end or handle), the parts of ``box`` grown to the object's extent in depth
-        instead (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet
-        labels in ``box``; ``box`` itself where nothing of the object reaches past it). The
-        mask's box is the one segmented."""
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
+        """AffNet's parts of ``box``. When a group of ``needs`` covers under
+        :func:`needed_fraction` of the object's labelled pixels (a box that stops short of a tool's
+        working end or handle), the parts of ``box`` grown to the object's extent in depth instead
+        (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
+        in ``box``). The mask's box is the one segmented."""
         mask = self.segmenter.segment(capture, box)
-        if not whole and all(shows(mask, parts) for parts in needs):
+        if all(shows(mask, parts) for parts in needs):
             return mask
         grown = object_extent(capture, box, mask.labels > 0)
         return mask if grown == box else self.segmenter.segment(capture, grown)

@@ -35,15 +35,11 @@ class Method(Protocol):
     def build_mrg(self, capture: Capture) -> Graph:
         """The MRG of the capture: nodes (boxes, scores) and every edge after triplet NMS."""
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = (),
-                whole: bool = False) -> PartMask:
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
         """Affordance parts of the crop ``box`` of the capture. ``needs``: groups of parts the
         caller needs from this object (the grasped tool's working end, its handle:
         :func:`~mrg_pipeline.stages.affordance.needed_parts`); a learned method whose crop shows
-        almost none of one group segments the box grown to the object's extent instead.
-        ``whole``: the caller needs all of the object (the target: its seen top, opening and
-        effect region), and a learned method segments the box grown to its extent whenever the
-        object reaches past it."""
+        almost none of one group segments the box grown to the object's extent instead."""
 
 
 def make_method(name: str, ground_truth: GroundTruth | None = None, variant: str | None = None,

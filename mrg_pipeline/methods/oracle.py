@@ -26,10 +26,9 @@ class OracleMethod:
     def build_mrg(self, capture: Capture) -> Graph:
         return gt_graph(self.gt, method="oracle", threshold=0.5)
 
-    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = (),
-                whole: bool = False) -> PartMask:
+    def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
         """The GT parts, inside ``box``, of the GT instance whose box overlaps it most (GT boxes
-        are whole: ``needs`` and ``whole`` are not used)."""
+        are whole: ``needs`` is not used)."""
         if not self.gt.boxes:
             return PartMask(box, np.zeros((1, 1), np.uint8))
         index = max(self.gt.boxes, key=lambda i: iou(self.gt.boxes[i], box))

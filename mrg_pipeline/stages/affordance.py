@@ -162,12 +162,6 @@ def functional_region(mask: "PartMask", relation: Relation) -> np.ndarray:
     return ends if int(ends.sum()) > 2 * int(own.sum()) else own
 
 
-def grasped_role(relation: Relation) -> str:
-    """Which of the triplet's two objects the robot holds: the subject (the tool, the poured
-    container), except for contain, whose object goes into the subject. The other is the target."""
-    return "object" if relation is Relation.CONTAIN else "subject"
-
-
 def needed_parts(relation: Relation) -> tuple[tuple[str, ...], ...]:
     """The groups of labels the grasped subject's crop must each show for ``relation``: its
     :func:`working_part`, and for a tool's relation also its handle (:data:`HANDLE_PARTS`: a
@@ -617,7 +611,7 @@ def affordance_points(
     relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
 ) -> AffordancePoints:
     """Grasp point/axis and effect point for ``subject —relation→ obj`` (module docstring)."""
-    grasped_name = grasped_role(relation)
+    grasped_name = "object" if relation is Relation.CONTAIN else "subject"
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, HANDLE_PARTS)
     item = grasped.labels > 0
