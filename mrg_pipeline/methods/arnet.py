@@ -48,7 +48,7 @@ def load_segmenter(path: str | Path | None = None):
 #: part. On the shipped AR-Net's crops of paper-val's recognised scoops and cuts the part covers
 #: 0 % (four ladles' boxes cut short of the head) or 6.3 % (paper-val-inter-13's ladle: its head
 #: 86 px, measured 4 mm long against the GT's 32, 0 beads where the oracle's carried some), then
-#: 24.9 % and more (pours 27–35 % on paper, paper-val and paper-fresh). At 5 % (a361ad4 to
+#: 24.9 % and more (19.4 % on paper-fresh; pours 27–90 % on the three suites). At 5 % (a361ad4 to
 #: 7b199da) that ladle was not grown.
 WORKING_END_FRACTION = 0.12
 #: The same for a tool's handle (``HANDLE_PARTS``): a cleaver's handle is small beside its blade
