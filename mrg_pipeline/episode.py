@@ -41,7 +41,7 @@ from mrg_pipeline.scene.spec import SceneSpec
 from mrg_pipeline.sim import layout
 from mrg_pipeline.sim.robot_description import build_urdf
 from mrg_pipeline.sim.world import PhysicsConfig, SettleReport, World
-from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, affordance_points, needed_parts
+from mrg_pipeline.stages.affordance import POINT_CHOICES, AffordanceError, observe
 from mrg_pipeline.stages.capture import capture, sense
 from mrg_pipeline.stages.execute import execute
 from mrg_pipeline.stages.motion import observed_obstacles, plan_motion
@@ -254,9 +254,7 @@ class _Episode:
             remaining.pop(0)
         else:
             try:
-                relation = scene.task.relation  # the subject is the grasped tool, except for contain (no part)
-                points = affordance_points(relation, method.segment(cap, recog.subject_box, needed_parts(relation)),
-                                           method.segment(cap, recog.object_box), cap, self.point_choice)
+                points = observe(method, cap, scene.task.relation, recog.subject_box, recog.object_box, self.point_choice)
             except AffordanceError as err:
                 rec.event(remaining.pop(0), "failed", ts, ts, time.perf_counter() - t0, str(err))
                 end_early(Outcome(scene.task.relation, True, False, failure_reason="unreachable", message=f"no grasp or effect point: {err}"),

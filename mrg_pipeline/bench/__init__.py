@@ -11,5 +11,7 @@ Modules, one concern each:
 * :mod:`~mrg_pipeline.bench.resume` — which episode files are already complete;
 * :mod:`~mrg_pipeline.bench.runner` — retry once, progress lines, the error list;
 * :mod:`~mrg_pipeline.bench.restage` — re-running an episode from a stage of a recorded one
-  (``mrg-run --from-episode``, ``mrg-bench --from-archive``).
+  (``mrg-run --from-episode``, ``mrg-bench --from-archive``);
+* :mod:`~mrg_pipeline.bench.touched` — which episodes of a suite a perception change touches
+  (``benchmarks/touched.py``).
 """

@@ -253,6 +253,15 @@ class AffordancePoints:
     target_rim_z: float | None = None
 
 
+def observe(method, capture: Capture, relation: Relation, subject_box: Box, object_box: Box,
+            choice: str = "centroid") -> AffordancePoints:
+    """Stage 5 as an episode runs it: ``method``'s part masks of the recognised subject's and
+    object's boxes (the subject's asked for the parts its relation needs,
+    :func:`needed_parts`), then :func:`affordance_points`."""
+    return affordance_points(relation, method.segment(capture, subject_box, needed_parts(relation)),
+                             method.segment(capture, object_box), capture, choice)
+
+
 def lift_pixels(us: np.ndarray, vs: np.ndarray, capture: Capture) -> tuple[np.ndarray, np.ndarray]:
     """World points of pixels (u, v) with valid depth, and the boolean of which were valid."""
     d = capture.depth[vs.astype(int), us.astype(int)].astype(float)
