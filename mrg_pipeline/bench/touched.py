@@ -1,7 +1,7 @@
 """Which episodes of a suite a perception change touches, without running them.
 
 A change to the affordance stage (or to a method's masks) changes an episode's outcome only
-through the points it hands the motion stage. :func:`observe_suite` runs, per scene and
+through the points it hands the motion stage. :func:`observe_scene` runs, per scene and
 method, what an episode runs up to those points (scene → settle → capture → MRG → task
 recognition → :func:`mrg_pipeline.stages.affordance.observe`), and :func:`point_record` keeps
 every field of the :class:`~mrg_pipeline.stages.affordance.AffordancePoints` but the masks (of
