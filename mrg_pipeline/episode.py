@@ -119,6 +119,14 @@ def machine() -> str:
     return f"{model} x{os.cpu_count() or 0} ({platform.machine()})"
 
 
+def capture_stream(spec: SceneSpec) -> tuple[np.random.Generator, Pose]:
+    """The episode's random stream for its capture, from the scene's seed (``[seed, 4]``: it
+    draws the camera's jitter, then the depth noise), and the camera pose it draws first. A
+    re-run and ``bench.touched`` draw the same, so they see the recorded capture."""
+    rng = np.random.default_rng([spec.seed, 4])
+    return rng, layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
+
+
 def default_output(spec: SceneSpec, method: str) -> Path:
     """``episodes/runs/<scene>/<scene>_<method>_s<seed>_<UTC time>.mcap`` in the source tree."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
@@ -314,8 +322,7 @@ class _Episode:
         """Build the world, let it settle (recording /tf at 50 Hz), render, record the capture."""
         rec, spec = self.rec, self.spec
         t0 = time.perf_counter()
-        rng = np.random.default_rng([spec.seed, 4])
-        cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
+        rng, cam_pose = capture_stream(spec)
         world = World(scene, cam_pose, self.physics)
         t_built = time.perf_counter()
         rec(topics.TF, lambda: foxglove.frame_transforms(0, [(WORLD_FRAME, CAMERA_FRAME, cam_pose)]), 0)

@@ -254,14 +254,13 @@ class Rebuilt:
 
 def rebuild_world(parent: Parent, scene: Any, physics: Any) -> Rebuilt:
     """The parent's world, rebuilt and settled; checked against the recording (or an error)."""
-    from mrg_pipeline.sim import layout
+    from mrg_pipeline.episode import capture_stream
     from mrg_pipeline.sim.world import World
     from mrg_pipeline.stages.capture import capture
 
     t0 = time.perf_counter()
     spec = scene.spec
-    rng = np.random.default_rng([spec.seed, 4])
-    cam_pose = layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg)
+    rng, cam_pose = capture_stream(spec)
     world = World(scene, cam_pose, physics)
     settle = world.settle()
     where = f"{parent.path}: the rebuilt world"

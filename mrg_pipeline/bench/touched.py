@@ -50,8 +50,8 @@ def observe_scene(spec: Any, methods: Mapping[str, Callable[[Any], Any]]) -> dic
     """``{method: record}`` of one scene: the points' :func:`point_record`, or the string
     ``"not recognised"`` or ``"no points: <why>"``. ``methods`` maps a name to a factory
     taking the capture's ground truth (the oracle needs it; learned methods ignore it)."""
+    from mrg_pipeline.episode import capture_stream
     from mrg_pipeline.scene.instantiate import instantiate
-    from mrg_pipeline.sim import layout
     from mrg_pipeline.sim.world import PhysicsConfig, World
     from mrg_pipeline.stages.affordance import AffordanceError, observe
     from mrg_pipeline.stages.capture import capture
@@ -59,8 +59,8 @@ def observe_scene(spec: Any, methods: Mapping[str, Callable[[Any], Any]]) -> dic
     from mrg_pipeline.types import Box, TaskRequest
 
     scene = instantiate(spec)
-    rng = np.random.default_rng([spec.seed, 4])  # as the episode draws the camera and the noise
-    world = World(scene, layout.camera_pose(rng, spec.camera.jitter_m, spec.camera.jitter_deg), PhysicsConfig())
+    rng, camera = capture_stream(spec)
+    world = World(scene, camera, PhysicsConfig())
     world.settle()
     cap, gt = capture(world, rng, depth_noise=spec.camera.depth_noise)
     task = scene.task
