@@ -168,9 +168,10 @@ def needed_parts(relation: Relation) -> tuple[tuple[str, ...], ...]:
     detector box can stop short of a tool's handle as well as of its end; paper-inter-11's
     cleaver box held its blade and 29 px of ``grasp``). None for contain (the subject is the
     container, not grasped)."""
+    parts = working_part(relation)
     if tool_relation(relation):
-        return (TOOL_ENDS, HANDLE_PARTS)
-    return (FUNCTIONAL_PART[relation],) if FUNCTIONAL_PART[relation] else ()
+        return (parts, HANDLE_PARTS)
+    return (parts,) if parts else ()
 
 
 #: The target's affordance regions the effect point is taken from, in order of preference.
