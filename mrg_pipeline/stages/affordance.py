@@ -115,7 +115,6 @@ import numpy as np
 
 from mrg_pipeline.errors import MrgError
 from mrg_pipeline.motion.primitives.scoop import DISH_MIN_Z
-from mrg_pipeline.sim.layout import ROBOT_BASE
 from mrg_pipeline.types import AFFORDANCES, Box, Capture, Relation
 
 POINT_CHOICES = ("centroid", "medoid", "peak")
@@ -514,19 +513,12 @@ def contents_point(target: PartMask, centre: np.ndarray, radius: float, floor: f
 #: teapot's spout and lid knob lie farther than 4.5 cm from its handle (at 6 cm
 #: paper-inter-14's knob joined its handle's cluster).
 GRASP_LINK = 0.045
-#: :func:`grasp_piece`, a held container's handles: a cluster with at least this share of the
-#: largest's pixels is a handle too (a pot's two side handles, both labelled ``grasp`` by a
-#: learned mask), and the one nearest the arm's base is taken.
-HANDLE_SHARE = 0.25
 
 
-def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture, near_base: bool = False) -> np.ndarray:
+def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture) -> np.ndarray:
     """The grasp region cleaned (module docstring): its pixels with depth, without the pieces
     :func:`depth_connected` drops, reduced to the cluster of its 3-D points (single linkage at
-    :data:`GRASP_LINK`) with the most pixels. With ``near_base`` (a held container), of the
-    clusters with at least :data:`HANDLE_SHARE` of the largest's pixels, the one whose centroid
-    lies horizontally nearest the arm's base (``layout.ROBOT_BASE``). The region unchanged when
-    nothing of it has depth."""
+    :data:`GRASP_LINK`) with the most pixels. The region unchanged when nothing of it has depth."""
     from scipy.spatial import cKDTree
 
     kept = depth_connected(mask, region, capture)
@@ -536,13 +528,7 @@ def grasp_piece(mask: PartMask, region: np.ndarray, capture: Capture, near_base:
     pts, _ = lift_pixels(u + mask.box.x0, v + mask.box.y0, capture)
     pairs = cKDTree(pts).query_pairs(GRASP_LINK, output_type="ndarray")
     cluster = _components(len(pts), pairs[:, 0], pairs[:, 1])
-    sizes = np.bincount(cluster)
-    best = int(np.argmax(sizes))
-    if near_base:
-        base = np.asarray(ROBOT_BASE.p[:2], float)
-        handles = np.flatnonzero(sizes >= HANDLE_SHARE * sizes[best])
-        reach = [np.linalg.norm(pts[cluster == c, :2].mean(axis=0) - base) for c in handles]
-        best = int(handles[int(np.argmin(reach))])
+    best = int(np.argmax(np.bincount(cluster)))
     out = np.zeros_like(region)
     out[v[cluster == best], u[cluster == best]] = True
     return out
@@ -642,7 +628,7 @@ def affordance_points(
     if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
-        g_region = grasp_piece(grasped, g_region, capture, near_base=len(_rim_points(grasped, capture)) > 0)
+        g_region = grasp_piece(grasped, g_region, capture)
     if g_name == "body":  # a food: its largest blob, without a neighbour the box took in (docstring)
         g_region = item = _largest_blob(item)
     grasp_px, grasp_pt = _middle(grasped, _largest_blob(g_region) if g_name != "body" else g_region, capture, choice)
