@@ -92,14 +92,13 @@ class LearnedMethod:
             return self.net.build_graph(capture.rgb, checkpoint=self.checkpoint, threshold=self.threshold)
 
     def segment(self, capture: Capture, box: Box, needs: tuple[tuple[str, ...], ...] = ()) -> PartMask:
-        """AffNet's parts of ``box``. For a grasped subject's crop (``needs`` given: the parts its
-        relation needs), the parts of ``box`` grown to the object's extent in depth instead
-        wherever the object reaches past it (:func:`~mrg_pipeline.stages.extent.object_extent`,
-        seeded with the pixels AffNet labels in ``box``; it moves a side only beyond AffNet's
-        training jitter): a box that stops short of a tool's working end or handle, or of the
-        part of its handle the grasp point is the middle of. The mask's box is the one segmented."""
+        """AffNet's parts of ``box``. When a group of ``needs`` covers under
+        :func:`needed_fraction` of the object's labelled pixels (a box that stops short of a tool's
+        working end or handle), the parts of ``box`` grown to the object's extent in depth instead
+        (:func:`~mrg_pipeline.stages.extent.object_extent`, seeded with the pixels AffNet labels
+        in ``box``). The mask's box is the one segmented."""
         mask = self.segmenter.segment(capture, box)
-        if not needs:
+        if all(shows(mask, parts) for parts in needs):
             return mask
         grown = object_extent(capture, box, mask.labels > 0)
         return mask if grown == box else self.segmenter.segment(capture, grown)
