@@ -623,22 +623,6 @@ def food_mask(mask: PartMask) -> bool:
     return labelled > 0 and int((mask.labels == AFFORDANCES.index("support")).sum()) > 0.5 * labelled
 
 
-#: :func:`handle_only`: the share of a mask's labelled pixels that may carry other labels.
-HANDLE_ONLY_OTHER = 0.02
-
-
-def handle_only(mask: PartMask) -> bool:
-    """Whether a mask shows nothing but a handle (:data:`HANDLE_PARTS` on all but
-    :data:`HANDLE_ONLY_OTHER` of its labelled pixels). Every tool of the library has a working
-    end and every container a rim or interior, so such a mask is neither: a contain's item so
-    labelled is a held-out food that a learned mask took for a handle (paper-val-intra-04's and
-    paper-intra-08's carrots, 99–100 % ``grasp``; the GT grasps them as foods)."""
-    labels = np.asarray(mask.labels)
-    labelled = int((labels > 0).sum())
-    handle = int(np.isin(labels, [AFFORDANCES.index(n) for n in HANDLE_PARTS]).sum())
-    return labelled > 0 and handle >= (1.0 - HANDLE_ONLY_OTHER) * labelled
-
-
 def affordance_points(
     relation: Relation, subject: PartMask, obj: PartMask, capture: Capture, choice: str = "centroid"
 ) -> AffordancePoints:
@@ -647,8 +631,7 @@ def affordance_points(
     grasped, target = (obj, subject) if grasped_name == "object" else (subject, obj)
     g_region, g_name = _region(grasped, HANDLE_PARTS)
     item = grasped.labels > 0
-    if g_name != "body" and not tool_relation(relation) and (
-            food_mask(grasped) or (relation is Relation.CONTAIN and handle_only(grasped))):  # a tool is no food
+    if g_name != "body" and not tool_relation(relation) and food_mask(grasped):  # a tool is no food
         g_name = "body"
     elif g_name != "body":
         g_region = grasp_piece(grasped, g_region, capture)
