@@ -3,7 +3,8 @@ velocity passes its blade into an apple without pushing it,
 while its handle pushes the apple away; the resistance opposes the edge's advance, acts on the
 food with the opposite sign, and is zero outside the food or when the edge moves out of it;
 the faces' hold (a PhysX damping drive) carries the food across the blade's plane with the
-blade, within its bound, and exists only while the blade is in the food."""
+blade, within its bound, and exists only while the blade is in the food; a food moving onto an
+edge that the knife does not feed draws no resistance."""
 
 from __future__ import annotations
 
@@ -213,3 +214,19 @@ def test_faces_drive_exists_only_while_the_blade_is_in_the_food() -> None:
     assert model.pairs[0].drive is not None
     _drive(scene, knife, model, (0.0, 0.0, 0.05), 400)  # back out, above the apple
     assert model.pairs[0].drive is None
+
+
+def test_a_food_moving_onto_an_edge_the_knife_does_not_feed_draws_no_resistance() -> None:
+    """A food settling back onto a still edge meets no resistance: sized by the edge's speed
+    into the food alone, the full resistance would act along the blade's incidental drift
+    (here 1 mm/s along its length) and throw the food along it."""
+    scene, knife, apple, model = _embedded()
+    drift = (0.001, 0.0, 0.0)  # along the blade's length: no feed
+    _drive(scene, knife, model, drift, 1)
+    apple.body.set_linear_velocity(np.array([0.0, 0.0, 0.1], dtype=np.float32))  # up, onto the edge
+    c = model._contact(model.pairs[0])
+    assert c is not None and c.edge_speed > cutting.V_REF and abs(c.feed) < 1e-4
+    f = model.force(model.pairs[0])  # the old size, R · min(1, v_e / V_REF): the full R
+    assert f is None or float(np.linalg.norm(f[0])) < 1e-6 * cutting.cut_resistance(apple.model)
+    _drive(scene, knife, model, drift, 5)
+    assert abs(float(apple.body.linear_velocity[0])) < 0.01  # R / m · 5 dt would be ~0.1 m/s

@@ -27,14 +27,18 @@ Cutting is therefore modelled explicitly, in three parts:
    push rolled a tomato), and
    ``v = (v_k + ω_k × (p − c_k)) − (v_f + ω_f × (p − c_f))`` the blade's velocity relative to
    the food at ``p`` (``c`` the centres of mass). The edge moves into the food at
-   ``v_e = v · ê``. When ``I`` is not empty and ``v_e > 0`` the force
+   ``v_e = v · ê``, and is fed (moved by the knife itself) at ``u_e = u · ê``,
+   ``u = v_k + ω_k × (p − c_k)``. When ``I`` is not empty, ``v_e > 0`` and ``u_e > 0`` the force
 
-       ``F = −R · min(1, v_e / V_REF) · u / |u|``,   ``u = v_k + ω_k × (p − c_k)``
+       ``F = −R · min(1, min(v_e, u_e) / V_REF) · u / |u|``
 
    (opposing the blade's own motion, as a cutting force opposes a tool's feed; its direction
    is the blade's velocity rather than ``v`` so that a light food, which the force itself
    moves, cannot feed back into it: an explicit force along ``v`` shook a 40 g carrot, since
-   ``R / V_REF · dt / m`` ≫ 1 for it) acts on the knife at ``p`` and ``−F`` on the food at
+   ``R / V_REF · dt / m`` ≫ 1 for it; its size is bounded by the feed ``u_e`` too, so that a food
+   moving onto an edge the knife does not feed draws no resistance: with ``v_e`` alone,
+   paper-seen-07's 20 g carrot, settling back onto the still blade after the cut, drew the
+   full 5 N along the blade's incidental 1 mm/s drift and was thrown 0.35 m up) acts on the knife at ``p`` and ``−F`` on the food at
    ``p`` (Newton's third law, so the food is pushed — down into the table, or sideways when
    the blade is off its middle — and the grasp must hold the reaction). ``R`` is the food's
    cut resistance (:data:`CUT_RESISTANCE_N`, a property of its category); ``V_REF``
@@ -99,7 +103,7 @@ teleported or made kinematic.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 import sapien
@@ -317,6 +321,18 @@ class CutState:
     face_blocked_steps: int = 0
 
 
+class _Contact(NamedTuple):
+    """A blade in a food now (module docstring, part 2), in the world."""
+
+    p: np.ndarray  # the edge point where the resistance acts
+    u: np.ndarray  # the blade's velocity there
+    v: np.ndarray  # its velocity relative to the food there
+    edge_speed: float  # v_e = v · ê, the edge's speed into the food
+    feed: float  # u_e = u · ê, the speed at which the knife itself moves its edge forward
+    normal: np.ndarray  # n̂, the blade's plane normal
+    half_length: float  # a, half the length of the blade inside the food
+
+
 def _pose_matrix(pose: sapien.Pose) -> np.ndarray:
     return np.asarray(pose.to_transformation_matrix(), float)
 
@@ -363,11 +379,8 @@ class CuttingModel:
                                      other_samples, hull_halfspaces(others), pts))
         return cls(pairs, dt)
 
-    def _contact(self, pair: CutPair):
-        """``None`` when no blade point is in the food, else (the edge point ``p``, the blade's
-        velocity ``u`` there, its velocity ``v`` relative to the food, the edge's speed into the
-        food ``v_e``, the blade's normal ``n̂``, all in the world, and ``a``, half the length of
-        the blade inside the food) (module docstring)."""
+    def _contact(self, pair: CutPair) -> "_Contact | None":
+        """``None`` when no blade point is in the food, else the contact (module docstring)."""
         tb = _pose_matrix(pair.blade_body.entity.pose)
         tf = _pose_matrix(pair.food_body.entity.pose)
         world = pair.samples @ tb[:3, :3].T + tb[:3, 3]
@@ -393,7 +406,7 @@ class CuttingModel:
         u = _point_velocity(pair.blade_body, p)
         v = u - _point_velocity(pair.food_body, p)
         xs = pair.samples[ins, 0]  # along the blade's length (object x)
-        return p, u, v, float(v @ e), tb[:3, :3] @ FACE_NORMAL_LOCAL, 0.5 * float(xs.max() - xs.min())
+        return _Contact(p, u, v, float(v @ e), float(u @ e), tb[:3, :3] @ FACE_NORMAL_LOCAL, 0.5 * float(xs.max() - xs.min()))
 
     def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
         """(the cut resistance on the blade, point) in the world for ``pair`` now, or ``None``
@@ -402,11 +415,11 @@ class CuttingModel:
         return None if c is None else self._resistance(pair, c)
 
     @staticmethod
-    def _resistance(pair: CutPair, c) -> tuple[np.ndarray, np.ndarray] | None:
-        p, u, _, ve, _, _ = c
-        if ve <= 0.0:
+    def _resistance(pair: CutPair, c: "_Contact") -> tuple[np.ndarray, np.ndarray] | None:
+        rate = min(c.edge_speed, c.feed)
+        if rate <= 0.0:
             return None
-        return -pair.resistance_n * min(1.0, ve / V_REF) * u / max(float(np.linalg.norm(u)), 1e-9), p
+        return -pair.resistance_n * min(1.0, rate / V_REF) * c.u / max(float(np.linalg.norm(c.u)), 1e-9), c.p
 
     def _other_parts_touch(self, pair: CutPair) -> bool:
         """Whether a part of the tool other than its blade is within :data:`FACE_CLEARANCE_M`
@@ -442,7 +455,7 @@ class CuttingModel:
                 pair.food_body.entity.remove_component(pair.drive)
                 pair.drive = None
             return
-        p, _, _, ve, _, half = c
+        p, ve, half = c.p, c.edge_speed, c.half_length
         kp = pair.blade_body.entity.pose
         anchor = sapien.Pose(p.astype(np.float32), (kp * _x_to(FACE_NORMAL_LOCAL)).q)
         if pair.drive is None:
