@@ -1,5 +1,6 @@
-"""Which episodes a perception change touches: a record keeps every field of the points, the
-comparison names exactly the fields that changed, and a real scene's records repeat."""
+"""Which episodes a perception change touches: a record keeps every field of the points exactly
+and each mask's digest, the comparison names exactly the fields that changed (a sub-micrometre
+change and a relabelled pixel included), and a real scene's records repeat to the bit."""
 
 from __future__ import annotations
 
@@ -27,12 +28,25 @@ def _points(**change) -> AffordancePoints:
     return dataclasses.replace(base, **change)
 
 
-def test_a_record_has_every_field_but_the_masks_whose_boxes_it_keeps():
+def test_a_record_has_every_field_and_each_masks_box_and_digest():
     rec = point_record(_points())
     fields = {f.name for f in dataclasses.fields(AffordancePoints)}
-    assert set(rec) == (fields - {"subject_mask", "object_mask"}) | {"subject_mask_box", "object_mask_box"}
+    masks = {f"{m}_{k}" for m in ("subject_mask", "object_mask") for k in ("box", "sha256")}
+    assert set(rec) == (fields - {"subject_mask", "object_mask"}) | masks
     assert rec["subject_mask_box"] == [10.0, 20.0, 29.0, 39.0] and rec["relation"] == "SCOOP"
-    assert json.loads(json.dumps(rec)) == rec  # JSON-able as it is
+    assert json.loads(json.dumps(rec)) == rec  # JSON-able as it is, floats exactly
+
+
+def test_a_sub_micrometre_change_and_a_mask_change_are_touched():
+    # paper-intra-14's held cup top moved 0.03 µm under 5768f63 and its pour went from 0.0 to
+    # 0.45 of the beads: a record rounded to the micrometre hid it
+    old = flatten([("s", {"arnet": point_record(_points())})])
+    tiny = flatten([("s", {"arnet": point_record(_points(grasped_top_z=0.019 + 3e-8))})])
+    assert touched(old, tiny) == [("s:arnet", {"grasped_top_z": "0.03 µm"})]
+    labels = np.zeros((20, 20), np.uint8)
+    labels[5, 5] = 1  # one pixel relabelled, the box the same: the obstacles change
+    relabelled = flatten([("s", {"arnet": point_record(_points(object_mask=PartMask(Box(10, 20, 29, 39), labels)))})])
+    assert touched(old, relabelled) == [("s:arnet", {"object_mask_sha256": "labels changed"})]
 
 
 def test_touched_names_the_changed_fields_and_nothing_else():
@@ -48,7 +62,7 @@ def test_touched_names_the_changed_fields_and_nothing_else():
 
 
 def test_a_scenes_records_repeat_for_the_same_code():
-    # relation-scoop, rendered twice: the oracle's and AR-Net's points are the same to the micrometre
+    # relation-scoop, rendered twice: the oracle's and AR-Net's points and masks are the same to the bit
     spec = load_scene("relation-scoop")
     arnet = make_method("arnet")
     methods = {"oracle": lambda gt: make_method("oracle", ground_truth=gt), "arnet": lambda gt: arnet}

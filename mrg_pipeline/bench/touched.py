@@ -4,28 +4,32 @@ A change to the affordance stage (or to a method's masks) changes an episode's o
 through the points it hands the motion stage. :func:`observe_scene` runs, per scene and
 method, what an episode runs up to those points (scene → settle → capture → MRG → task
 recognition → :func:`mrg_pipeline.stages.affordance.observe`), and :func:`point_record` keeps
-every field of the :class:`~mrg_pipeline.stages.affordance.AffordancePoints` but the masks (of
-those, their boxes). Recorded under two versions of the code (``benchmarks/touched.py`` in
-each checkout), :func:`touched` lists the episodes whose records differ and how: only those
-need to be recorded again to measure the change, the others' outcomes stand.
+every field of the :class:`~mrg_pipeline.stages.affordance.AffordancePoints` exactly: floats
+at full precision (JSON round-trips them) and each mask as its box and a SHA-256 of its
+labels (the obstacles are built from the masks' pixels). Recorded under two versions of the
+code (``benchmarks/touched.py`` in each checkout), :func:`touched` lists the episodes whose
+records differ and how: only those need to be recorded again to measure the change, the
+others' outcomes stand.
+
+Exactly, because the pipeline is deterministic to the bit (the same scene and method give the
+same plan and the same final state in any process) and its outcomes are not continuous:
+records rounded to a micrometre hid paper-intra-14's 0.03 µm change of the held cup's top
+under 5768f63, which took its pour from 0.0 to 0.45 of the beads in the target.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
-#: Records are rounded to this many decimals (metres: a micrometre), so that two runs of the
-#: same code compare equal and a real change does not hide.
-DECIMALS = 6
-
 
 def _value(v: Any) -> Any:
-    if isinstance(v, float):
-        return round(v, DECIMALS)
+    if isinstance(v, (float, np.floating)):
+        return float(v)  # full precision: JSON writes repr(), which reads back to the same float
     if isinstance(v, (tuple, list, np.ndarray)):
         return [_value(float(x)) for x in v]
     if v is None or isinstance(v, (bool, int, str)):
@@ -33,14 +37,22 @@ def _value(v: Any) -> Any:
     return str(v)
 
 
+def mask_digest(labels: np.ndarray) -> str:
+    """SHA-256 of a mask's labels, their shape and dtype included."""
+    a = np.ascontiguousarray(labels)
+    return hashlib.sha256(f"{a.shape}{a.dtype}".encode() + a.tobytes()).hexdigest()
+
+
 def point_record(points: Any) -> dict[str, Any]:
-    """A JSON-able record of an ``AffordancePoints``: every field, the masks by their boxes
-    (``subject_mask_box``, ``object_mask_box``: what was segmented)."""
+    """A JSON-able record of an ``AffordancePoints``: every field exactly, each mask as its box
+    and its labels' digest (``subject_mask_box``, ``subject_mask_sha256``, and the same for
+    ``object_mask``)."""
     out: dict[str, Any] = {}
     for f in dataclasses.fields(points):
         v = getattr(points, f.name)
         if f.name.endswith("_mask"):
             out[f.name + "_box"] = _value(dataclasses.astuple(v.box))
+            out[f.name + "_sha256"] = mask_digest(v.labels)
         else:
             out[f.name] = _value(v)
     return out
@@ -82,14 +94,21 @@ def observe_scene(spec: Any, methods: Mapping[str, Callable[[Any], Any]]) -> dic
 
 def _difference(a: Any, b: Any) -> str:
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        return f"{max(abs(x - y) for x, y in zip(a, b)) * 1000:.1f} mm"
+        return _length(max(abs(x - y) for x, y in zip(a, b)))
+    if isinstance(a, float) and isinstance(b, float):
+        return _length(abs(a - b))
     return f"{a} -> {b}"
+
+
+def _length(d: float) -> str:
+    """A difference in metres, in mm, or in µm below a tenth of a millimetre."""
+    return f"{d * 1000:.1f} mm" if d >= 1e-4 else f"{d * 1e6:.3g} µm"
 
 
 def touched(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, dict[str, str]]]:
     """The keys (``scene:method``) whose records differ, each with its changed fields (a list
-    field by its largest change in millimetres, any other as ``old -> new``; a key missing on
-    one side as ``record``). Sorted by key."""
+    or float field by its largest change, in mm or µm; a mask's digest as ``labels changed``;
+    any other as ``old -> new``; a key missing on one side as ``record``). Sorted by key."""
     out = []
     for key in sorted(set(old) | set(new)):
         a, b = old.get(key), new.get(key)
@@ -99,7 +118,8 @@ def touched(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, d
             out.append((key, {"record": _difference("points" if isinstance(a, dict) else a,
                                                     "points" if isinstance(b, dict) else b)}))
             continue
-        out.append((key, {f: _difference(a.get(f), b.get(f)) for f in sorted(set(a) | set(b)) if a.get(f) != b.get(f)}))
+        out.append((key, {f: "labels changed" if f.endswith("_sha256") else _difference(a.get(f), b.get(f))
+                          for f in sorted(set(a) | set(b)) if a.get(f) != b.get(f)}))
     return out
 
 
