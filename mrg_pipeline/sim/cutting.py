@@ -38,9 +38,10 @@ Cutting is therefore modelled explicitly, in three parts:
    ``R / V_REF · dt / m`` ≫ 1 for it; its size is bounded by the feed ``u_e`` too, so that a food
    moving onto an edge the knife does not feed draws no resistance: with ``v_e`` alone,
    paper-seen-07's 20 g carrot, settling back onto the still blade after the cut, drew the
-   full 5 N along the blade's incidental 1 mm/s drift and was thrown 0.35 m up) acts on the knife at ``p`` and ``−F`` on the food at
-   ``p`` (Newton's third law, so the food is pushed — down into the table, or sideways when
-   the blade is off its middle — and the grasp must hold the reaction). ``R`` is the food's
+   full 5 N along the blade's incidental 1 mm/s drift and was thrown 0.35 m up) acts on the
+   knife at ``p`` and ``−F`` on the food at ``p`` (Newton's third law, so the food is pushed
+   — down into the table, or sideways when the blade is off its middle — and the grasp must
+   hold the reaction). ``R`` is the food's
    cut resistance (:data:`CUT_RESISTANCE_N`, a property of its category); ``V_REF``
    regularises the force's onset at zero speed (on the knife, held by the arm's stiff
    drives, it acts as a damping ``R / V_REF`` below ``V_REF`` only). Outside the food, or
@@ -379,7 +380,7 @@ class CuttingModel:
                                      other_samples, hull_halfspaces(others), pts))
         return cls(pairs, dt)
 
-    def _contact(self, pair: CutPair) -> "_Contact | None":
+    def _contact(self, pair: CutPair) -> _Contact | None:
         """``None`` when no blade point is in the food, else the contact (module docstring)."""
         tb = _pose_matrix(pair.blade_body.entity.pose)
         tf = _pose_matrix(pair.food_body.entity.pose)
@@ -415,7 +416,7 @@ class CuttingModel:
         return None if c is None else self._resistance(pair, c)
 
     @staticmethod
-    def _resistance(pair: CutPair, c: "_Contact") -> tuple[np.ndarray, np.ndarray] | None:
+    def _resistance(pair: CutPair, c: _Contact) -> tuple[np.ndarray, np.ndarray] | None:
         rate = min(c.edge_speed, c.feed)
         if rate <= 0.0:
             return None
@@ -441,7 +442,7 @@ class CuttingModel:
         food = food[np.all((food >= lo - FACE_CLEARANCE_M) & (food <= hi + FACE_CLEARANCE_M), axis=1)]
         return bool(len(food)) and bool(inside(pair.other_halfspaces, food, -FACE_CLEARANCE_M).any())
 
-    def _hold(self, pair: CutPair, c) -> None:
+    def _hold(self, pair: CutPair, c: _Contact | None) -> None:
         """Keep ``pair``'s faces' drive in step with the contact ``c`` (module docstring,
         part 3): it exists while the blade is in the food and no other part of the tool is
         within :data:`FACE_CLEARANCE_M` of it, its frame at the edge point with x along the
