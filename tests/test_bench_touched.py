@@ -38,8 +38,8 @@ def test_a_record_has_every_field_and_each_masks_box_and_digest():
 
 
 def test_a_sub_micrometre_change_and_a_mask_change_are_touched():
-    # paper-intra-14's held cup top moved 0.03 µm under 5768f63 and its pour went from 0.0 to
-    # 0.45 of the beads: a record rounded to the micrometre hid it
+    # paper-intra-14's plan moved 0.03 µm (from the held mug's points) under 5768f63 and its
+    # pour went from 0.0 to 0.45 of the beads: a record rounded to the micrometre hid it
     old = flatten([("s", {"arnet": point_record(_points())})])
     tiny = flatten([("s", {"arnet": point_record(_points(grasped_top_z=0.019 + 3e-8))})])
     assert touched(old, tiny) == [("s:arnet", {"grasped_top_z": "0.03 µm"})]

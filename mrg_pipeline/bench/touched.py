@@ -13,7 +13,7 @@ others' outcomes stand.
 
 Exactly, because the pipeline is deterministic to the bit (the same scene and method give the
 same plan and the same final state in any process) and its outcomes are not continuous:
-records rounded to a micrometre hid paper-intra-14's 0.03 µm change of the held cup's top
+records rounded to a micrometre hid paper-intra-14's 0.03 µm change of the held mug's points
 under 5768f63, which took its pour from 0.0 to 0.45 of the beads in the target.
 """
 
