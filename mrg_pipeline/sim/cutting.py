@@ -327,10 +327,8 @@ class _Contact(NamedTuple):
 
     p: np.ndarray  # the edge point where the resistance acts
     u: np.ndarray  # the blade's velocity there
-    v: np.ndarray  # its velocity relative to the food there
-    edge_speed: float  # v_e = v · ê, the edge's speed into the food
+    edge_speed: float  # v_e = v · ê, the edge's speed into the food (v: relative to the food)
     feed: float  # u_e = u · ê, the speed at which the knife itself moves its edge forward
-    normal: np.ndarray  # n̂, the blade's plane normal
     half_length: float  # a, half the length of the blade inside the food
 
 
@@ -407,7 +405,7 @@ class CuttingModel:
         u = _point_velocity(pair.blade_body, p)
         v = u - _point_velocity(pair.food_body, p)
         xs = pair.samples[ins, 0]  # along the blade's length (object x)
-        return _Contact(p, u, v, float(v @ e), float(u @ e), tb[:3, :3] @ FACE_NORMAL_LOCAL, 0.5 * float(xs.max() - xs.min()))
+        return _Contact(p, u, float(v @ e), float(u @ e), 0.5 * float(xs.max() - xs.min()))
 
     def force(self, pair: CutPair) -> tuple[np.ndarray, np.ndarray] | None:
         """(the cut resistance on the blade, point) in the world for ``pair`` now, or ``None``
