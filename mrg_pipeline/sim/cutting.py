@@ -41,11 +41,11 @@ Cutting is therefore modelled explicitly, in three parts:
    full 5 N along the blade's incidental 1 mm/s drift and was thrown 0.35 m up) acts on the
    knife at ``p`` and ``−F`` on the food at ``p`` (Newton's third law, so the food is pushed
    — down into the table, or sideways when the blade is off its middle — and the grasp must
-   hold the reaction). ``R`` is the food's
-   cut resistance (:data:`CUT_RESISTANCE_N`, a property of its category); ``V_REF``
-   regularises the force's onset at zero speed (on the knife, held by the arm's stiff
-   drives, it acts as a damping ``R / V_REF`` below ``V_REF`` only). Outside the food, or
-   when the edge stands still or moves out of the food, this force is zero.
+   hold the reaction). ``R`` is the food's cut resistance (:data:`CUT_RESISTANCE_N`, a
+   property of its category); ``V_REF`` regularises the force's onset at zero speed (on the
+   knife, held by the arm's stiff drives, it acts as a damping ``R / V_REF`` below ``V_REF``
+   only). Outside the food, or when the edge stands still, moves out of the food or is not
+   fed, this force is zero.
 
 3. **Faces** (same call): while the edge cuts (``v_e > 0``) the cut's walls hold the food
    against the blade's faces: across the blade's plane (normal ``n̂ = R_k``
