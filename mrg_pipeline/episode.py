@@ -128,10 +128,12 @@ def capture_stream(spec: SceneSpec) -> tuple[np.random.Generator, Pose]:
 
 
 def default_output(spec: SceneSpec, method: str) -> Path:
-    """``episodes/runs/<scene>/<scene>_<method>_s<seed>_<UTC time>.mcap`` in the source tree."""
+    """``episodes/runs/<scene>/<scene>_<method>_s<seed>[_j<jitter seed>]_<UTC time>.mcap`` in the
+    source tree."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
     root = Path(__file__).resolve().parents[1] / "episodes" / "runs" / spec.name
-    return root / f"{spec.name}_{method}_s{spec.seed}_{stamp}.mcap"
+    jitter = f"_j{spec.placement_jitter.seed}" if spec.placement_jitter.active else ""
+    return root / f"{spec.name}_{method}_s{spec.seed}{jitter}_{stamp}.mcap"
 
 
 def tf_frames(world: World) -> list[tuple[str, str, Pose]]:

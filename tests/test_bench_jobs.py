@@ -71,6 +71,19 @@ def test_point_choices_run_each_episode_once_per_choice_in_its_own_file(tiny, tm
         J.parse_point_choices("middle")
 
 
+def test_jitter_seeds_run_each_scene_once_per_seed_in_its_own_file(tiny, tmp_path):
+    suite = load_suite(tiny)
+    jobs = J.suite_jobs(suite.scenes[:1], ("oracle",), tmp_path, jitters=J.parse_seeds("1,2", "--jitter", lowest=1),
+                        jitter_um=4.0)
+    assert [(j.name, j.scene.placement_jitter.seed, j.scene.placement_jitter.radius_um) for j in jobs] == [
+        ("tiny-a_oracle_j1", 1, 4.0), ("tiny-a_oracle_j2", 2, 4.0)]
+    assert not J.suite_jobs(suite.scenes[:1], ("oracle",), tmp_path)[0].scene.placement_jitter.active
+    with pytest.raises(MrgError, match="--jitter '0'"):
+        J.parse_seeds("0", "--jitter", lowest=1)
+    with pytest.raises(MrgError, match="--jitter-um 0"):
+        J.parse_jitter_um(0.0)
+
+
 def test_fault_hook_only_fires_for_the_named_job_and_attempts():
     job = J.Job("tiny-a_dkg", "/x/tiny-a_dkg.mcap", "dkg", fault="tiny-a_dkg:1:kill,tiny-b_dkg:2:hang")
     assert fault_for(job, 1) == "kill" and fault_for(job, 2) == ""
@@ -120,6 +133,11 @@ BENCH_CASES = {
                            "no such file"),
     "bad point choice": (lambda t, s: ["--suite", str(s), "--methods", "oracle", "--point-choice", "middle"],
                          "--point-choice 'middle'"),
+    "jitter seed 0": (lambda t, s: ["--suite", str(s), "--methods", "oracle", "--jitter", "0"], "--jitter '0'"),
+    "jitter radius": (lambda t, s: ["--suite", str(s), "--methods", "oracle", "--jitter", "1", "--jitter-um", "5000"],
+                      "--jitter-um 5000"),
+    "jitter from archive": (lambda t, s: ["--from-archive", str(t), "--from-stage", "mrg", "--jitter", "1"],
+                            "--jitter does not go with --from-archive"),
     "point choice from motion": (lambda t, s: ["--from-archive", str(t), "--from-stage", "motion", "--point-choice", "peak"],
                                  "--point-choice does not go with --from-stage motion"),
 }

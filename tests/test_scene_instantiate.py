@@ -7,7 +7,7 @@ import pytest
 
 from mrg_pipeline.errors import PlacementError, TaskError
 from mrg_pipeline.scene.instantiate import footprint_corners, instantiate, rectangles_overlap
-from mrg_pipeline.scene.spec import TaskSpec, load_scene, parse_scene
+from mrg_pipeline.scene.spec import PlacementJitterSpec, TaskSpec, load_scene, parse_scene
 from mrg_pipeline.sim import layout
 from mrg_pipeline.types import Relation, Triplet
 
@@ -20,6 +20,41 @@ def test_same_spec_and_seed_give_the_same_scene():
     assert a.triplets == b.triplets and a.task == b.task
     c = instantiate(spec.with_overrides(seed=spec.seed + 1))
     assert [o.pose for o in c.objects] != [o.pose for o in a.objects]
+
+
+def test_placement_jitter_moves_each_object_within_its_radius_and_nothing_else():
+    spec = load_scene("kitchen-demo")
+    plain = instantiate(spec)
+    radius = 2.0e-6
+    moved = instantiate(spec.with_overrides(placement_jitter=PlacementJitterSpec(1, radius * 1e6)))
+    again = instantiate(spec.with_overrides(placement_jitter=PlacementJitterSpec(1, radius * 1e6)))
+    other = instantiate(spec.with_overrides(placement_jitter=PlacementJitterSpec(2, radius * 1e6)))
+    assert [o.pose for o in moved.objects] == [o.pose for o in again.objects]  # deterministic per seed
+    for a, b, c in zip(plain.objects, moved.objects, other.objects):
+        shift = np.hypot(b.pose.p[0] - a.pose.p[0], b.pose.p[1] - a.pose.p[1])
+        assert 0.0 < shift <= radius
+        assert b.pose.p[2] == a.pose.p[2] and b.pose.q == a.pose.q and b.params == a.params
+        assert b.pose != c.pose  # another seed, another shift
+    assert moved.triplets == plain.triplets and moved.task == plain.task
+
+
+def test_a_jitter_that_pushes_an_object_off_the_table_is_refused():
+    def apple_at(x: float):
+        return parse_scene({"name": "edge", "seed": 1, "task": "auto",
+                            "objects": [{"category": "apple", "pose": {"x": x, "y": 0.1}},
+                                        {"category": "bowl", "pose": {"x": 0.4, "y": -0.2}}]}, source="edge.yaml")
+
+    model = instantiate(apple_at(0.5)).objects[0].model
+    reach = footprint_corners(model, 0.0, 0.0, 0.0)[:, 0].max()
+    spec = apple_at(layout.TABLE.x1 - reach - 0.0002)  # 0.2 mm inside the table's edge
+    instantiate(spec)
+    for seed in range(1, 40):
+        try:
+            instantiate(spec.with_overrides(placement_jitter=PlacementJitterSpec(seed, 1000.0)))
+        except PlacementError as err:
+            assert "placement_jitter" in str(err) and "objects[0]" in str(err)
+            return
+    pytest.fail("no jitter seed moved the apple off the table")
 
 
 def test_kitchen_demo_has_its_task_and_a_few_relationships():

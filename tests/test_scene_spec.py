@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mrg_pipeline.errors import SpecError, UnknownNameError
-from mrg_pipeline.scene.spec import TaskSpec, load_scene, parse_scene, parse_task_option
+from mrg_pipeline.scene.spec import PlacementJitterSpec, TaskSpec, load_scene, parse_scene, parse_task_option
 from mrg_pipeline.types import Relation
 
 
@@ -32,6 +32,14 @@ def test_round_trip_through_yaml_data():
     s = parse_scene(spec())
     again = parse_scene(s.to_dict())
     assert again == s
+    jittered = parse_scene(spec(placement_jitter={"seed": 2, "radius_um": 3.5}))
+    assert jittered.placement_jitter == PlacementJitterSpec(2, 3.5)
+    assert parse_scene(jittered.to_dict()) == jittered
+
+
+def test_no_jitter_leaves_the_spec_as_written():
+    s = parse_scene(spec(placement_jitter={"seed": 0}))
+    assert not s.placement_jitter.active and "placement_jitter" not in s.to_dict()
 
 
 @pytest.mark.parametrize(
@@ -51,6 +59,9 @@ def test_round_trip_through_yaml_data():
         (spec(task={"relation": "scoop", "subject": 0, "object": 9}), "task.object"),
         (spec(task={"relation": "scoop", "subject": 1, "object": 1}), "task.object"),
         (spec(camera={"jitter_m": 0.5}), "camera.jitter_m"),
+        (spec(placement_jitter={"radius_um": 1.0}), "placement_jitter.seed"),
+        (spec(placement_jitter={"seed": 1, "radius_um": 2000.0}), "placement_jitter.radius_um"),
+        (spec(placement_jitter={"seed": 1, "size": 1}), "placement_jitter.size"),
     ],
 )
 def test_errors_name_the_field(data, field):

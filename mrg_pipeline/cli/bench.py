@@ -1,7 +1,8 @@
 """``mrg-bench``: a suite × methods as independent episodes, then the score tables.
 
     mrg-bench --suite FILE --methods LIST [--jobs N] [--ray ADDRESS] [--out DIR]
-              [--timeout S] [--seed N[,N…]] [--point-choice C[,C…]] [--variant V] [--checkpoint FILE]
+              [--timeout S] [--seed N[,N…]] [--jitter N[,N…] [--jitter-um R]] [--point-choice C[,C…]]
+              [--variant V] [--checkpoint FILE]
     mrg-bench --from-archive DIR --from-stage mrg|affordance|motion [--methods LIST] [--point-choice C[,C…]]
               [--checkpoint FILE] [--jobs N] [--ray ADDRESS] [--out DIR] [--timeout S]
 
@@ -68,6 +69,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=_seconds, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help=f"seconds one episode may take before its worker is killed (default {DEFAULT_TIMEOUT_S:g})")
     p.add_argument("--seed", metavar="N[,N…]", help="override every scene's seed; several seeds run each scene once per seed")
+    p.add_argument("--jitter", metavar="N[,N…]",
+                   help="placement jitter seeds (≥ 1): each scene runs once per seed with every object moved by at "
+                        "most --jitter-um on the table (file names end in _j<seed>); the spread of the outcomes is "
+                        "the noise floor of a comparison")
+    p.add_argument("--jitter-um", type=float, default=1.0, metavar="R",
+                   help="the placement jitter's radius in micrometres (default 1, at most 1000)")
     p.add_argument("--point-choice", metavar="C[,C…]",
                    help="the affordance stage's grasp point: centroid (default), medoid or peak; several run each "
                         "episode once per choice (file names end in _p<choice>; mrg-score --by point_choice)")
@@ -122,19 +129,22 @@ def _body(argv: Sequence[str] | None) -> int:
         if not methods:
             raise UsageError("--suite needs --methods (e.g. --methods arnet,dkg,as,oracle)")
         suite = load_suite(args.suite)  # SpecError: one line naming the field
-        _check_scenes(suite.scenes, J.parse_seeds(args.seed))
+        seeds, jitters = J.parse_seeds(args.seed), J.parse_seeds(args.jitter, "--jitter", lowest=1)
+        jitter_um = J.parse_jitter_um(args.jitter_um)
+        _check_scenes(suite.scenes, seeds, jitters, jitter_um)
         out = args.out or Path(__file__).resolve().parents[2] / "episodes" / "runs" / f"bench-{suite.name}"
         _check_out(out)
-        job_list = J.suite_jobs(suite.scenes, methods, out, J.parse_seeds(args.seed), args.variant, args.checkpoint,
-                                J.parse_point_choices(args.point_choice))
+        job_list = J.suite_jobs(suite.scenes, methods, out, seeds, args.variant, args.checkpoint,
+                                J.parse_point_choices(args.point_choice), jitters, jitter_um)
     else:
         from mrg_pipeline.bench.restage import check_stage
 
         if args.from_stage is None:
             raise UsageError("--from-archive needs --from-stage (mrg, affordance or motion)")
         check_stage(args.from_stage)
-        if args.seed is not None:
-            raise UsageError("--seed does not go with --from-archive (each episode keeps its own)")
+        if args.seed is not None or args.jitter is not None:
+            raise UsageError(f"{'--seed' if args.seed is not None else '--jitter'} does not go with --from-archive "
+                             "(each episode keeps its own scene)")
         if args.point_choice is not None and args.from_stage == "motion":
             raise UsageError("--point-choice does not go with --from-stage motion (the recorded affordance points are "
                              "kept); re-run from affordance")
@@ -180,14 +190,15 @@ def _body(argv: Sequence[str] | None) -> int:
     return ERROR_EXIT if summary.errors or problems else 0
 
 
-def _check_scenes(scenes, seeds: Sequence[int]) -> None:
-    """Instantiate every scene (and seed) once here, so a bad one is a one-line error before
-    any episode runs rather than an error episode per method."""
+def _check_scenes(scenes, seeds: Sequence[int], jitters: Sequence[int], jitter_um: float) -> None:
+    """Instantiate every scene (× seed × jitter seed) once here, so a bad one is a one-line error
+    before any episode runs rather than an error episode per method."""
+    from mrg_pipeline.bench.jobs import scene_variants
     from mrg_pipeline.scene.instantiate import instantiate
 
     for spec in scenes:
-        for seed in (seeds or (None,)):
-            instantiate(spec if seed is None else spec.with_overrides(seed=seed))
+        for variant, _, _ in scene_variants(spec, seeds, jitters, jitter_um):
+            instantiate(variant)
 
 
 def _check_out(out: Path) -> None:

@@ -40,6 +40,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "peak (distance-transform maximum); default centroid, with --from-episode OLD's; recorded in "
                         "the episode record")
     p.add_argument("--seed", type=int, help="override the scene's seed (objects, placement, task, camera jitter)")
+    p.add_argument("--jitter", type=int, metavar="N",
+                   help="placement jitter seed (≥ 1): move every object by at most --jitter-um on the table, to "
+                        "measure how sensitive the outcome is (recorded in the scene spec)")
+    p.add_argument("--jitter-um", type=float, default=None, metavar="R",
+                   help="with --jitter: the jitter's radius in micrometres (default 1, at most 1000)")
     p.add_argument("--task", help="override the task: auto, REL (e.g. scoop) or REL:SUBJECT:OBJECT (object indices)")
     p.add_argument("--out", type=Path, help="output .mcap file or directory (default: episodes/runs/<scene>/)")
     p.add_argument("--dry-run", action="store_true", help="print the scene's objects and GT MRG, simulate nothing")
@@ -65,7 +70,10 @@ def _resolve_out(out: Path | None, spec, method: str) -> Path:
 
 def describe(scene) -> str:
     """A human-readable listing of a scene's objects and GT MRG."""
-    lines = [f"scene {scene.spec.name} (split {scene.spec.split}, seed {scene.spec.seed}, from {scene.spec.source})", "objects:"]
+    spec = scene.spec
+    jitter = spec.placement_jitter
+    moved = f", placement jitter seed {jitter.seed} of {jitter.radius_um:g} um" if jitter.active else ""
+    lines = [f"scene {spec.name} (split {spec.split}, seed {spec.seed}{moved}, from {spec.source})", "objects:"]
     for o in scene.objects:
         x, y, _ = o.pose.p
         extra = f", {o.beads} beads" if o.beads else ""
@@ -93,6 +101,10 @@ def _body(argv: Sequence[str] | None) -> int:
         if args.seed < 0:
             raise MrgError(f"--seed {args.seed}: must be a non-negative integer")
         spec = spec.with_overrides(seed=args.seed)
+    if args.jitter is not None:
+        spec = spec.with_overrides(placement_jitter=_jitter(args.jitter, args.jitter_um))
+    elif args.jitter_um is not None:
+        raise MrgError("--jitter-um goes with --jitter N")
     if args.task is not None:
         spec = spec.with_overrides(task=parse_task_option(args.task, len(spec.objects)))
     if args.dry_run:
@@ -111,6 +123,15 @@ def _body(argv: Sequence[str] | None) -> int:
     return 0
 
 
+def _jitter(seed: int, radius_um: float | None):
+    from mrg_pipeline.bench.jobs import parse_jitter_um
+    from mrg_pipeline.scene.spec import PlacementJitterSpec
+
+    if seed < 1:
+        raise MrgError(f"--jitter {seed}: expected an integer ≥ 1 (the jitter's seed)")
+    return PlacementJitterSpec(seed, parse_jitter_um(1.0 if radius_um is None else radius_um))
+
+
 def _from_episode(args: argparse.Namespace) -> int:
     """``--from-episode OLD --from-stage STAGE``: see mrg_pipeline.bench.restage."""
     from mrg_pipeline.bench.restage import check_stage, rerun_episode
@@ -119,7 +140,8 @@ def _from_episode(args: argparse.Namespace) -> int:
     if args.from_episode is None or args.from_stage is None:
         raise MrgError("--from-episode and --from-stage go together (e.g. --from-episode OLD.mcap --from-stage mrg)")
     check_stage(args.from_stage)
-    clash = [o for o, v in (("--scene", args.scene), ("--seed", args.seed), ("--task", args.task),
+    clash = [o for o, v in (("--scene", args.scene), ("--seed", args.seed), ("--jitter", args.jitter),
+                            ("--jitter-um", args.jitter_um), ("--task", args.task),
                             ("--dry-run", args.dry_run or None)) if v is not None]
     if clash:
         raise MrgError(f"{clash[0]} does not go with --from-episode (the scene, seed and task are OLD's)")

@@ -8,7 +8,10 @@ spec and seed always give the same objects, poses, GT MRG and task:
   until every object's footprint rectangle (grown by :data:`CLEARANCE`) is disjoint from the
   others' and from the arm's base keep-out disc;
 * the task, when ``auto``: ``default_rng([seed, 3])``, uniform over the GT triplets whose
-  relation is allowed.
+  relation is allowed;
+* the placement jitter, when the spec asks for one: ``default_rng([seed, 4, jitter seed, i])``
+  (:class:`~mrg_pipeline.scene.spec.PlacementJitterSpec`), applied after placement and checked
+  like a requested pose.
 """
 
 from __future__ import annotations
@@ -98,6 +101,29 @@ def place_objects(spec: SceneSpec, models: list) -> list[Pose]:
     return [p for p in poses if p is not None]
 
 
+def jitter_poses(spec: SceneSpec, models: list, poses: list[Pose]) -> list[Pose]:
+    """The poses moved by the spec's placement jitter (unchanged when it is off), each checked
+    against the table, the arm's base and the other objects' footprints."""
+    jitter = spec.placement_jitter
+    if not jitter.active:
+        return poses
+    moved: list[Pose] = []
+    placed: list[np.ndarray] = []
+    for i, (model, pose) in enumerate(zip(models, poses)):
+        rng = np.random.default_rng([spec.seed, 4, jitter.seed, i])
+        radius = jitter.radius_um * 1e-6 * math.sqrt(rng.uniform())
+        angle = rng.uniform(0.0, 2.0 * math.pi)
+        x, y = pose.p[0] + radius * math.cos(angle), pose.p[1] + radius * math.sin(angle)
+        w, _, _, z = pose.q
+        corners = footprint_corners(model, x, y, 2.0 * math.atan2(z, w))
+        if not _fits(corners, placed, layout.TABLE):
+            raise PlacementError(spec.source, "placement_jitter",
+                                 f"moves objects[{i}] onto another object, the arm's base or off the table")
+        placed.append(corners)
+        moved.append(Pose((float(x), float(y), pose.p[2]), pose.q))
+    return moved
+
+
 def choose_task(spec: SceneSpec, triplets: tuple[Triplet, ...]) -> Triplet:
     """The spec's task checked against the GT, or one drawn by seed among the allowed ones."""
     t = spec.task
@@ -131,7 +157,7 @@ def instantiate(spec: SceneSpec) -> Scene:
                     particle_layout(models[-1], count, particle)
                 except SpecError as err:
                     raise SpecError(spec.source, f"objects[{i}].contents", err.problem) from None
-    poses = place_objects(spec, models)
+    poses = jitter_poses(spec, models, place_objects(spec, models))
     triplets = gt_triplets(models)
     task = choose_task(spec, triplets)
     counts: Counter[str] = Counter()

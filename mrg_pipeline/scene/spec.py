@@ -18,6 +18,7 @@ Example (``episodes/scenes/kitchen-demo.yaml``)::
       - category: apple
     task: {relation: scoop, subject: 0, object: 1}   # or: auto
     camera: {jitter_m: 0.01, jitter_deg: 2.0, depth_noise: false}
+    placement_jitter: {seed: 1, radius_um: 1.0}   # optional; see PlacementJitterSpec
 
 Every unknown key, wrong type or out-of-range value is a :class:`SpecError` naming the field
 (``objects[1].pose.yaw_deg``), so a user sees at once what to fix.
@@ -94,6 +95,31 @@ class CameraSpec:
     depth_noise: bool = False
 
 
+#: The largest placement jitter a spec may ask for (1 mm): the jitter measures how sensitive an
+#: outcome is to a change nothing downstream can perceive, not how robust it is to a new layout.
+MAX_PLACEMENT_JITTER_UM = 1000.0
+
+
+@dataclass(frozen=True)
+class PlacementJitterSpec:
+    """A seeded shift of every object's table position, to measure how sensitive outcomes are.
+
+    With ``seed`` > 0, object *i* is moved on the table by r·√u·(cos φ, sin φ), r = ``radius_um``
+    µm and (u, φ) ~ U[0, 1) × U[0, 2π) drawn from ``default_rng([scene seed, 4, seed, i])``:
+    uniform over the disc of radius r, the same on every run. ``seed`` 0 is no jitter (the scene
+    as written). Its use: run an episode under a few jitter seeds of ~1 µm, far below what the
+    camera or any stage resolves, and the spread of the outcomes is the noise floor a change to
+    the pipeline must be judged against.
+    """
+
+    seed: int = 0
+    radius_um: float = 1.0
+
+    @property
+    def active(self) -> bool:
+        return self.seed > 0
+
+
 @dataclass(frozen=True)
 class SceneSpec:
     """A validated scene specification."""
@@ -104,6 +130,7 @@ class SceneSpec:
     objects: tuple[ObjectSpec, ...]
     task: TaskSpec = TaskSpec()
     camera: CameraSpec = CameraSpec()
+    placement_jitter: PlacementJitterSpec = PlacementJitterSpec()
     source: str = "<inline>"
 
     def to_dict(self) -> dict[str, Any]:
@@ -129,7 +156,7 @@ class SceneSpec:
                 "subject": self.task.subject,
                 "object": self.task.object,
             }
-        return {
+        out = {
             "name": self.name,
             "split": self.split,
             "seed": self.seed,
@@ -137,16 +164,21 @@ class SceneSpec:
             "task": task,
             "camera": dataclasses.asdict(self.camera),
         }
+        if self.placement_jitter.active:  # absent when off: a spec without it reads as before
+            out["placement_jitter"] = dataclasses.asdict(self.placement_jitter)
+        return out
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
-    def with_overrides(self, *, seed: int | None = None, task: TaskSpec | None = None) -> "SceneSpec":
-        """A copy with another seed and/or task (what ``mrg-run --seed/--task`` do)."""
+    def with_overrides(self, *, seed: int | None = None, task: TaskSpec | None = None,
+                       placement_jitter: PlacementJitterSpec | None = None) -> "SceneSpec":
+        """A copy with another seed, task and/or placement jitter (``mrg-run --seed/--task/--jitter``)."""
         return dataclasses.replace(
             self,
             seed=self.seed if seed is None else seed,
             task=self.task if task is None else task,
+            placement_jitter=self.placement_jitter if placement_jitter is None else placement_jitter,
         )
 
 
@@ -258,7 +290,8 @@ def parse_scene(data: Any, source: str = "<inline>", path: str = "") -> SceneSpe
     from mrg_pipeline.scene.library import CATEGORIES  # the registry of object categories
 
     top = _Fields(
-        source, path, data, {"name", "split", "seed", "objects", "task", "camera", "description"}, {"name", "objects"}
+        source, path, data, {"name", "split", "seed", "objects", "task", "camera", "placement_jitter", "description"},
+        {"name", "objects"},
     )
     name = top.text("name")
     split = top.text("split", "seen")
@@ -305,7 +338,13 @@ def parse_scene(data: Any, source: str = "<inline>", path: str = "") -> SceneSpe
         if not isinstance(noise, bool):
             raise SpecError(source, cf.field("depth_noise"), f"expected true or false, got {noise!r}")
         cam = CameraSpec(cf.number("jitter_m", 0.0, 0.0, 0.05), cf.number("jitter_deg", 0.0, 0.0, 10.0), noise)
-    return SceneSpec(name=name, split=split, seed=seed, objects=tuple(objects), task=task, camera=cam, source=source)
+    jitter = PlacementJitterSpec()
+    if top.get("placement_jitter") is not None:
+        jf = _Fields(source, top.field("placement_jitter"), top.get("placement_jitter"), {"seed", "radius_um"}, {"seed"})
+        jitter = PlacementJitterSpec(jf.integer("seed", lo=0, hi=2**32 - 1),
+                                     jf.number("radius_um", 1.0, 0.0, MAX_PLACEMENT_JITTER_UM))
+    return SceneSpec(name=name, split=split, seed=seed, objects=tuple(objects), task=task, camera=cam,
+                     placement_jitter=jitter, source=source)
 
 
 # --------------------------------------------------------------------------- files and names
