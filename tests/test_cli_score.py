@@ -113,6 +113,21 @@ def test_rows_by_machine(arch, capsys):
     assert {c["keys"]["machine"] for c in data["overall"]} == {"unrecorded"}  # recorded before episodes named it
 
 
+def test_rows_by_jitter(arch, capsys, tmp_path):
+    def jittered(topic, msg):
+        if topic == topics.SCENE:
+            msg.spec_yaml += "placement_jitter: {seed: 2, radius_um: 1.0}\n"
+        return msg
+
+    shutil.copytree(arch, tmp_path / "archive")
+    rewrite_episode(arch / "oracle_seen_ok.mcap", tmp_path / "archive" / "oracle_seen_ok_j2.mcap", jittered,
+                    info={"method": "oracle", "split": "seen"})
+    assert main([str(tmp_path / "archive"), "--format", "json", "--by", "jitter,method"]) == 0
+    oracle = {c["keys"]["jitter"]: c for c in json.loads(capsys.readouterr().out)["cells"] if c["keys"]["method"] == "oracle"}
+    assert set(oracle) == {"none", "2"}  # the archive's scenes run as written, and the one jittered copy
+    assert oracle["2"]["episodes"] == 1 and oracle["none"]["episodes"] == 6
+
+
 def test_redecided_results_are_announced(arch, capsys, tmp_path):
     assert main([str(arch), "--mrg-threshold", "0.9"]) == 0
     out = capsys.readouterr().out

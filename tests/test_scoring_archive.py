@@ -196,3 +196,13 @@ def test_unreadable_file_is_skipped_not_raised(tmp_path):
     d.mkdir()
     assert isinstance(read_episode(d), Skipped)  # a directory given as a file
     assert read_episode(tmp_path / "none.mcap").kind == archive.MISSING
+
+
+def test_the_jitter_seed_is_read_from_the_recorded_scene_spec():
+    from mrg_pipeline.scoring.archive import _Inconsistent, _jitter_seed
+
+    assert _jitter_seed("name: a\nobjects: [cup]\n") == "none"
+    assert _jitter_seed("name: a\nplacement_jitter: {seed: 3, radius_um: 1.0}\n") == "3"
+    assert _jitter_seed("name: a\nplacement_jitter: {seed: 0}\n") == "none"
+    with pytest.raises(_Inconsistent, match="placement_jitter"):
+        _jitter_seed("name: a\nplacement_jitter: 7\n")

@@ -92,7 +92,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="re-decide success with this criteria YAML file")
     p.add_argument("--by", type=_by, default=("split", "method"), metavar="KEYS",
                    help="grouping: tables per leading keys, rows per the last (split, method, relation, scene, "
-                        "point_choice, machine; default split,method)")
+                        "point_choice, machine, jitter; default split,method)")
     p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the overall grouped bar chart")
     p.add_argument("--jobs", type=positive_int, default=None, metavar="N", help="reading processes (default: CPUs)")

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+import yaml
+
 from mrg_pipeline.errors import MrgError, RecordingError
 from mrg_pipeline.record import topics
 from mrg_pipeline.record.proto import mrg_pb2
@@ -55,6 +57,8 @@ NOT_FINISHED = "run not finished"
 SKIP_KINDS: tuple[str, ...] = (MISSING, NOT_MCAP, FOREIGN, PARTIAL, UNREADABLE, NOT_FINISHED)
 #: The ``machine`` of an episode recorded before episodes named their machine.
 UNRECORDED = "unrecorded"
+#: The ``jitter`` of an episode whose scene was run as written (no placement jitter).
+NO_JITTER = "none"
 #: The kinds ``--strict`` turns into a non-zero exit.
 STRICT_KINDS: frozenset[str] = frozenset(SKIP_KINDS)
 
@@ -97,6 +101,7 @@ class EpisodeRecord:
     status: str  # SCORED or NOT_AVAILABLE
     point_choice: str = "centroid"  # the affordance stage's grasp point (older files: the only one then)
     machine: str = UNRECORDED  # the machine that ran it (episode.machine(); older files did not record it)
+    jitter: str = NO_JITTER  # the placement jitter's seed, from the recorded scene spec
     note: str = ""  # why not scored (the stage's message)
     gt: Graph | None = None
     graph: Graph | None = None  # the method's MRG, every edge before the threshold
@@ -270,15 +275,27 @@ def read_episode(path: str | os.PathLike[str]) -> Item:
                        size, reader.bytes_read if reader is not None else 0)
 
 
+def _jitter_seed(spec_yaml: str) -> str:
+    """The placement jitter's seed in a recorded scene spec (``none`` when it has none)."""
+    if "placement_jitter" not in spec_yaml:  # the common case, without parsing
+        return NO_JITTER
+    try:
+        data = yaml.safe_load(spec_yaml)
+        seed = int(data["placement_jitter"]["seed"])
+    except (yaml.YAMLError, TypeError, KeyError, ValueError) as err:
+        raise _Inconsistent(f"its recorded scene spec's placement_jitter cannot be read ({type(err).__name__})") from None
+    return str(seed) if seed > 0 else NO_JITTER
+
+
 def _record(reader: Any, name: str, size: int) -> EpisodeRecord:
     latest: dict[str, Any] = {}
     stages: dict[str, mrg_pb2.StageEvent] = {}
-    scene_split = ""
+    scene_split, jitter = "", NO_JITTER
     for item in reader.messages(topics.SCORING_TOPICS):
         if item.topic == topics.STAGE:
             stages[item.message.stage] = item.message
         elif item.topic == topics.SCENE:
-            scene_split = item.message.split
+            scene_split, jitter = item.message.split, _jitter_seed(item.message.spec_yaml)
         else:
             latest[item.topic] = item.message
     meta = reader.episode
@@ -295,6 +312,7 @@ def _record(reader: Any, name: str, size: int) -> EpisodeRecord:
         relation=task.triplet.relation.label if task is not None else "?",
         point_choice=meta.get("point_choice", "") or "centroid",
         machine=meta.get("machine", "") or UNRECORDED,
+        jitter=jitter,
     )
     graph_msg = latest.get(topics.MRG_GRAPH)
     outcome_msg = latest.get(topics.OUTCOME)

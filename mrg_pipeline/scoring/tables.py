@@ -38,7 +38,7 @@ from mrg_pipeline.scoring.rates import Rate
 from mrg_pipeline.scoring.redecide import Decision, RedecideSummary, Settings, decide, summarise
 from mrg_pipeline.types import SPLITS, Relation
 
-GROUP_KEYS: tuple[str, ...] = ("split", "method", "relation", "scene", "point_choice", "machine")
+GROUP_KEYS: tuple[str, ...] = ("split", "method", "relation", "scene", "point_choice", "machine", "jitter")
 FORMATS: tuple[str, ...] = ("table", "json", "csv")
 ALL = "all"
 
@@ -98,9 +98,9 @@ class _Scored:
 def _item_keys(item: EpisodeRecord | Skipped) -> dict[str, str]:
     if isinstance(item, EpisodeRecord):
         return {"split": item.split, "method": item.method, "relation": item.relation, "scene": item.scene,
-                "point_choice": item.point_choice, "machine": item.machine}
+                "point_choice": item.point_choice, "machine": item.machine, "jitter": item.jitter}
     return {"split": item.split, "method": item.method, "relation": "?", "scene": item.scene, "point_choice": "?",
-            "machine": "?"}
+            "machine": "?", "jitter": "?"}
 
 
 def _order(name: str) -> Callable[[str], tuple[int, str]]:
