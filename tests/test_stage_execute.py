@@ -1,5 +1,5 @@
 """Execution in SAPIEN with the oracle: one short episode per relation (slow), determinism (slow),
-and the grasp-window logic (fast)."""
+the grasp-window logic (fast), and the hold that lasts until the scene is at rest."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from mrg_pipeline.motion.trajectory import PathSegment, time_parameterise
 from mrg_pipeline.sim.robot import GRIPPER_MAX_OPENING, HOME_Q
-from mrg_pipeline.stages.execute import _hold_window
+from mrg_pipeline.stages.execute import RECORD_EVERY, REST_SPEED, REST_WINDOW_S, _hold_window, execute
 
 
 def _oracle_episode(scene_name: str, out: Path):
@@ -77,3 +77,46 @@ def test_hold_window_spans_closed_to_release() -> None:
     assert traj.gripper[k] > 0.0 and traj.gripper[k - 1] == 0.0
     assert traj.gripper[k] < 0.5 * GRIPPER_MAX_OPENING
     assert closed < reopened
+
+
+def _standstill(world, seconds: float):
+    """A trajectory that holds the arm where it is for ``seconds``, fingers open."""
+    q0 = np.asarray(world.robot.HOME_Q, float)
+    segs = [PathSegment("hold", np.array([q0, q0]), seconds, GRIPPER_MAX_OPENING)]
+    return time_parameterise(q0, segs, GRIPPER_MAX_OPENING, tuple(f"j{i}" for i in range(6)), np.ones(6))
+
+
+def _window_speed(samples) -> float:
+    """The fastest object's speed over the last REST_WINDOW_S of record intervals."""
+    n = int(round(REST_WINDOW_S / (RECORD_EVERY * 0.002)))
+    pos = np.array([[p.p for p in s.object_poses.values()] for s in samples[-(n + 1):]])
+    dt = np.diff([s.t_ns for s in samples[-(n + 1):]]) * 1e-9
+    return float(np.max(np.linalg.norm(np.diff(pos, axis=0), axis=2).max(axis=1) / dt))
+
+
+def test_the_hold_ends_on_time_at_rest_and_waits_for_a_falling_object() -> None:
+    import sapien
+
+    from mrg_pipeline.scene.instantiate import instantiate
+    from mrg_pipeline.scene.spec import parse_scene
+    from mrg_pipeline.sim import layout
+    from mrg_pipeline.sim.world import World
+
+    spec = parse_scene({"name": "drop", "seed": 2, "task": {"relation": "contain", "subject": 0, "object": 1},
+                        "objects": [{"category": "bowl", "pose": {"x": 0.35, "y": -0.15}},
+                                    {"category": "apple", "pose": {"x": 0.45, "y": 0.15}}]})
+    world = World(instantiate(spec), layout.camera_pose())
+    world.settle()
+    traj = _standstill(world, 0.3)
+    at_rest = execute(world, traj, held="bowl_1", settle_after_s=0.2, max_settle_s=3.0)
+    assert at_rest.failure == "" and at_rest.sim_s == pytest.approx(traj.duration_s + 0.2, abs=0.01)
+    apple = next(o for o in world.objects if o.name == "apple_1")
+    p = apple.entity.pose.p
+    apple.entity.set_pose(sapien.Pose([p[0], p[1], p[2] + 0.08], apple.entity.pose.q))  # dropped from 8 cm
+    dropped = execute(world, _standstill(world, 0.3), held="bowl_1", settle_after_s=0.2, max_settle_s=3.0)
+    assert dropped.failure == ""
+    planned = traj.duration_s + 0.2
+    assert planned + 0.05 < dropped.sim_s < traj.duration_s + 3.0  # waited, then stopped before the limit
+    t_end = dropped.trace.samples[0].t_ns + round(planned * 1e9)
+    assert _window_speed([s for s in dropped.trace.samples if s.t_ns <= t_end]) > REST_SPEED  # moving when planned
+    assert _window_speed(dropped.trace.samples) <= REST_SPEED  # at rest when read

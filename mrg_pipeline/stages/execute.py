@@ -6,7 +6,12 @@ and the fingers get the trajectory's opening target (the planner ramps closing o
 blade in a food meets the food's cut resistance (:mod:`mrg_pipeline.sim.cutting`);
 the fingers' drive has a 20 N force limit, so a grasp holds by friction alone — nothing is
 welded, attached or teleported. After the trajectory the targets are held for
-:data:`SETTLE_AFTER_S` so that the contents come to rest before the outcome is measured.
+:data:`SETTLE_AFTER_S` so that the contents come to rest before the outcome is measured; if an
+object moved faster than :data:`REST_SPEED` in any record interval of the last
+:data:`REST_WINDOW_S` (a rocking object's speed passes zero at each turn, so one slow interval is
+not rest), the hold goes on, sample by sample, until none did, at most :data:`MAX_SETTLE_S`
+after the trajectory: the outcome is read when the scene has come to rest, as in a lab, not at
+an arbitrary instant.
 
 Grasp monitoring: from the moment the fingers finished closing until they open again, the held
 object's position in the tool frame is tracked against its value at that moment. A drift over
@@ -17,6 +22,7 @@ that it moved in the hand ("grasp slipped"). Non-finite poses, an object faster 
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Callable
 
@@ -29,6 +35,12 @@ from mrg_pipeline.sim.robot import GRIPPER_MAX_OPENING
 from mrg_pipeline.sim.world import World
 
 SETTLE_AFTER_S = 1.0
+#: An object slower than this (m/s) is at rest; half the contain predicate's final-speed bound.
+REST_SPEED = 0.01
+#: At rest: no object faster than REST_SPEED over this long (s).
+REST_WINDOW_S = 0.5
+#: The longest hold after the trajectory while something is still moving (s).
+MAX_SETTLE_S = 4.0
 SLIP_DRIFT_M = 0.015
 DROP_DRIFT_M = 0.05
 UNSTABLE_SPEED = 5.0  # m/s
@@ -75,19 +87,25 @@ def execute(
     held: str,
     on_sample: Callable[[StateSample], None] | None = None,
     settle_after_s: float = SETTLE_AFTER_S,
+    max_settle_s: float = MAX_SETTLE_S,
 ) -> ExecutionResult:
     """Run ``traj`` on the world's robot; ``held`` names the object meant to be grasped."""
     robot = world.robot
     dt = world.physics.timestep
     t0 = world.time_s
     n_steps = int(np.ceil(traj.duration_s / dt)) + int(round(settle_after_s / dt))
+    n_max = int(np.ceil(traj.duration_s / dt)) + int(round(max(max_settle_s, settle_after_s) / dt))
+    rest_window = max(1, int(round(REST_WINDOW_S / (RECORD_EVERY * dt))))
+    speeds: deque[float] = deque(maxlen=rest_window)  # the fastest object's speed, per record interval
     window = _hold_window(traj)
     samples: list[StateSample] = [sample_state(world)]
     ref: np.ndarray | None = None
     drift = 0.0
     failure, message = "", ""
     cutter = CuttingModel.for_objects(world.objects, dt)  # blades cut foods (sim.cutting)
-    for k in range(1, n_steps + 1):
+    for k in range(1, n_max + 1):
+        if k > n_steps and max(speeds, default=0.0) <= REST_SPEED and (k == n_steps + 1 or (k - 1) % RECORD_EVERY == 0):
+            break  # at rest after the settle time: at once when it already was, else after the sample that says so
         t = min((k - 1) * dt, traj.duration_s)
         q = np.array([np.interp(t, traj.times_s, traj.positions[:, j]) for j in range(traj.positions.shape[1])])
         qd = np.array([np.interp(t, traj.times_s, traj.velocities[:, j]) for j in range(traj.velocities.shape[1])])
@@ -116,7 +134,8 @@ def execute(
                 break
             if len(samples) >= 2:
                 prev = np.array([p.p for p in samples[-2].object_poses.values()])
-                speed = np.max(np.linalg.norm(pos - prev, axis=1)) / (RECORD_EVERY * dt)
+                speed = float(np.max(np.linalg.norm(pos - prev, axis=1))) / (RECORD_EVERY * dt)
+                speeds.append(speed)
                 if speed > UNSTABLE_SPEED:
                     failure, message = "physics unstable", f"an object moved at {speed:.1f} m/s at t={world.time_s - t0:.2f} s"
                     break
