@@ -294,26 +294,6 @@ def test_stray_rim_pixels_off_a_held_containers_opening_circle_leave_its_opening
     assert np.hypot(got.held_center[0] - clean.held_center[0], got.held_center[1] - clean.held_center[1]) < 0.002
 
 
-def test_pixels_past_a_held_containers_silhouette_do_not_stretch_its_pouring_part():
-    # a held mug from above (2 mm a pixel), handle on its right; a learned mask's "pour" label
-    # runs one pixel past its rim on the far side, where the depth is the floor 9 cm behind:
-    # lifted, those pixels lie several centimetres out and would stretch the part's extent
-    a, depth, _, bowl = _tool_scene()
-    mug = _container_from_above(a, 14, 16)
-    mug[57:64, 88:104] = a["grasp"]
-    box = Box(20, 20, 139, 139)
-    clean = affordance_points(Relation.POUR, PartMask(box, mug.copy()), bowl, _down_capture(depth))
-    yy, xx = np.mgrid[:120, :120]
-    past = (np.hypot(yy - 60, xx - 60) >= 16) & (np.hypot(yy - 60, xx - 60) < 17.5) & (xx < 45)  # 24 px
-    mug[past] = a["pour"]
-    depth[20:140, 20:140][past] = 1.09
-    got = affordance_points(Relation.POUR, PartMask(box, mug), bowl, _down_capture(depth))
-    assert clean.functional_half_length == pytest.approx(0.031, abs=0.0015)  # the rim's 31 px × 2 mm / 2
-    for field in ("functional_half_width", "functional_half_length", "functional_tip"):
-        assert getattr(got, field) == pytest.approx(getattr(clean, field), abs=1e-9), field
-    assert got.functional_offset == pytest.approx(clean.functional_offset, abs=1e-9)
-
-
 def test_a_learned_blades_spill_onto_the_table_does_not_widen_it():
     # a knife lying flat (2 mm a pixel): handle and blade seen 2.5 mm up, a learned mask's
     # "cut" label spilling 3 px past the blade's edge onto the table (z = 0)

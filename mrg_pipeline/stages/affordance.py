@@ -48,11 +48,7 @@ points, in the image and in the world, using only the recorded depth and camera 
   for a tool's relation (scoop, cut, wipe) whose other :data:`TOOL_ENDS` labels outnumber its
   own, all of them (:func:`functional_region`: a held-out knife's blade labelled ``scoop`` is
   its blade); where a learned mask shows none of them on a tool, its pixels that are neither
-  ``grasp`` nor ``wrap-grasp`` (the working end under another label). Its 3-D points (its
-  offset from the grasp, half width, half length and tip) are those of the region cut at depth
-  edges (:func:`depth_connected`): 21 of paper-intra-14's 1,937 learned pour/contain pixels of
-  a mug lay past its silhouette, on the table, and stretched the part along the grasp axis from
-  80 to 185 mm (tip 95 mm against the GT mask's 33).
+  ``grasp`` nor ``wrap-grasp`` (the working end under another label).
 * **Grasp axis**: the principal axis of the grasp region's 3-D points (the right singular
   vector of the centred points with the largest singular value; for a held container's
   ``grasp`` handle, of those outside its body's footprint, ``held_center`` and
@@ -654,7 +650,7 @@ def affordance_points(
     elif f_names and not f_region.any() and g_name != "body":
         # no working-end label seen: the tool's working end is what is not its handle
         f_region = item & ~np.isin(grasped.labels, [AFFORDANCES.index(n) for n in HANDLE_PARTS])
-    f_pts = _points(grasped, depth_connected(grasped, f_region, capture), capture) if f_region.any() else np.zeros((0, 3))
+    f_pts = _points(grasped, f_region, capture) if f_region.any() else np.zeros((0, 3))
     if relation is Relation.CUT and (f_pts[:, 2] >= BLADE_TABLE_BAND).sum() >= 3:
         f_pts = f_pts[f_pts[:, 2] >= BLADE_TABLE_BAND]  # the table beside a flat blade (docstring)
     if relation is Relation.SCOOP:
