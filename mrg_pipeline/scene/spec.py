@@ -18,7 +18,7 @@ Example (``episodes/scenes/kitchen-demo.yaml``)::
       - category: apple
     task: {relation: scoop, subject: 0, object: 1}   # or: auto
     camera: {jitter_m: 0.01, jitter_deg: 2.0, depth_noise: false}
-    placement_jitter: {seed: 1, radius_um: 1.0}   # optional; see PlacementJitterSpec
+    placement_jitter: {seed: 1, radius_um: 1.0}   # optional, not in kitchen-demo: PlacementJitterSpec
 
 Every unknown key, wrong type or out-of-range value is a :class:`SpecError` naming the field
 (``objects[1].pose.yaw_deg``), so a user sees at once what to fix.
