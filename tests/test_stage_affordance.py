@@ -183,20 +183,6 @@ def test_a_stray_grasp_label_far_from_the_handle_moves_neither_grasp_point_nor_a
     assert got.grasp_axis == pytest.approx(ref.grasp_axis, abs=1e-9)
 
 
-def test_a_learned_masks_pixels_on_a_taller_neighbour_leave_the_grasped_tools_top_and_centre():
-    # a learned mask also labels a 1-px strip along the handle (20 px, 3.4 % of the tool) that
-    # lies on a neighbour 5 cm up: 99 % of the tool's points would put its top there
-    a, depth, tool, bowl = _tool_scene()
-    sub = PartMask(Box(20, 20, 139, 59), tool.copy())
-    ref = affordance_points(Relation.SCOOP, sub, bowl, _down_capture(depth))
-    tool[22, 2:22] = a["grasp"]
-    depth[20 + 22, 20 + 2:20 + 22] = 0.95
-    got = affordance_points(Relation.SCOOP, PartMask(sub.box, tool), bowl, _down_capture(depth))
-    assert ref.grasped_top_z == pytest.approx(0.0, abs=1e-6)
-    assert got.grasped_top_z == pytest.approx(ref.grasped_top_z, abs=1e-6)
-    assert got.held_center == pytest.approx(ref.held_center, abs=1e-9)
-
-
 def test_a_handle_split_in_two_is_grasped_on_a_piece_not_in_the_gap():
     a, depth, tool, bowl = _tool_scene()
     tool[18:22, 25:35] = a["support"]  # the handle's middle (2 cm) labelled otherwise

@@ -27,12 +27,6 @@ points, in the image and in the world, using only the recorded depth and camera 
   functional part): a detector box wider than its food takes in a neighbour, whose pixels a
   learned mask labels too (paper-val-intra-28: a utensil's 708 px beside a banana's 1,210 turned
   its grasp axis 75° and widened it from 17 to 53 mm).
-  The grasped object's own points (its top ``grasped_top_z``, its footprint's centre
-  ``held_center``, a food's ridge) are those of its mask's pixels without the pieces cut off at
-  depth edges (:func:`depth_connected`), like every region here: paper-val-intra-05's learned
-  spoon mask ran onto a neighbour 5 cm up and put the spoon's top at 70.7 mm (GT 18.5; without
-  those pieces 18.1); on paper-val the learned ``held_center`` moved nearer the GT mask's in 23
-  of the 26 episodes where it moved (median 10.3 → 2.6 mm off).
   The **grasp point** is the "middle" of the region (of its largest 8-connected blob, when it is
   split: the middle of paper-intra-10's mug loop, whose middle a learned mask labelled
   ``support``, lay in the gap, at the body, and the body grasp's approach from it planned no
