@@ -633,7 +633,7 @@ def affordance_points(
         g_region = item = _largest_blob(item)
     grasp_px, grasp_pt = _middle(grasped, _largest_blob(g_region) if g_name != "body" else g_region, capture, choice)
     g_pts = _points(grasped, g_region, capture)
-    all_pts = _points(grasped, depth_connected(grasped, item, capture), capture)  # not past its silhouette
+    all_pts = _points(grasped, item, capture)
     if g_name == "body" and len(all_pts):
         grasp_pt = _ridge_point(all_pts)
         grasp_px = project(grasp_pt, capture)
